@@ -1,0 +1,8 @@
+//! Criterion benchmarks for roughtraj-forward (being written).
+#![allow(missing_docs)]
+use criterion::{Criterion, criterion_group, criterion_main};
+
+fn placeholder(_c: &mut Criterion) {}
+
+criterion_group!(benches, placeholder);
+criterion_main!(benches);

@@ -1,0 +1,1 @@
+//! Shared helpers for the roughtraj benchmarks and experiments.
