@@ -113,10 +113,14 @@ pub enum ActuatorError {
         pitch_rad: f64,
     },
     /// A wheel layout had no wheels.
-    #[error("wheel layout has no wheels: give at least two wheels (or one steered wheel off the origin)")]
+    #[error(
+        "wheel layout has no wheels: give at least two wheels (or one steered wheel off the origin)"
+    )]
     EmptyLayout,
     /// A wheel position was NaN or infinite.
-    #[error("wheel {index} position ({x_m}, {y_m}) m is not finite: give finite body-plane positions")]
+    #[error(
+        "wheel {index} position ({x_m}, {y_m}) m is not finite: give finite body-plane positions"
+    )]
     NonFiniteWheelPosition {
         /// Index of the wheel in layout order.
         index: usize,

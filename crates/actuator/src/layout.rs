@@ -23,13 +23,21 @@ impl Wheel {
     /// A fixed (non-steered) wheel at body-plane position (x, y) in metres.
     #[must_use]
     pub const fn fixed(x_m: f64, y_m: f64) -> Self {
-        Self { x_m, y_m, steered: false }
+        Self {
+            x_m,
+            y_m,
+            steered: false,
+        }
     }
 
     /// A steered wheel at body-plane position (x, y) in metres.
     #[must_use]
     pub const fn steered(x_m: f64, y_m: f64) -> Self {
-        Self { x_m, y_m, steered: true }
+        Self {
+            x_m,
+            y_m,
+            steered: true,
+        }
     }
 }
 
@@ -93,7 +101,7 @@ const SINGULAR_RELATIVE: f64 = 1e-12;
 
 impl WheelLayout {
     /// Validate a layout: at least one wheel, finite positions, and wheels that determine
-    /// (v, ω) when every steered wheel points straight ahead.
+    /// (v, ω) by least squares (a property of the positions alone, whatever the steering).
     ///
     /// # Errors
     /// [`ActuatorError::EmptyLayout`], [`ActuatorError::NonFiniteWheelPosition`],
@@ -104,11 +112,15 @@ impl WheelLayout {
         }
         for (index, w) in wheels.iter().enumerate() {
             if !(w.x_m.is_finite() && w.y_m.is_finite()) {
-                return Err(ActuatorError::NonFiniteWheelPosition { index, x_m: w.x_m, y_m: w.y_m });
+                return Err(ActuatorError::NonFiniteWheelPosition {
+                    index,
+                    x_m: w.x_m,
+                    y_m: w.y_m,
+                });
             }
         }
         let (layout, det, scale) = Self::build(wheels);
-        if !(det > SINGULAR_RELATIVE * scale) {
+        if det.is_nan() || det <= SINGULAR_RELATIVE * scale {
             return Err(ActuatorError::Unobservable { determinant: det });
         }
         Ok(layout)
@@ -130,7 +142,14 @@ impl WheelLayout {
         }
         let det = n11 * n22 - n12 * n12;
         let inverse_normal = [n22 / det, -n12 / det, n11 / det];
-        (Self { wheels, inverse_normal }, det, n11 * n22)
+        (
+            Self {
+                wheels,
+                inverse_normal,
+            },
+            det,
+            n11 * n22,
+        )
     }
 
     /// Rocky 7's layout, order LF, LM, LR, RF, RM, RR; the front wheels steer.
@@ -144,12 +163,12 @@ impl WheelLayout {
         const REAR_X: f64 = -0.069_003_5;
         const HALF_TRACK: f64 = 0.2;
         Self::build(vec![
-                Wheel::steered(FRONT_X, HALF_TRACK),
-                Wheel::fixed(MIDDLE_X, HALF_TRACK),
-                Wheel::fixed(REAR_X, HALF_TRACK),
-                Wheel::steered(FRONT_X, -HALF_TRACK),
-                Wheel::fixed(MIDDLE_X, -HALF_TRACK),
-                Wheel::fixed(REAR_X, -HALF_TRACK),
+            Wheel::steered(FRONT_X, HALF_TRACK),
+            Wheel::fixed(MIDDLE_X, HALF_TRACK),
+            Wheel::fixed(REAR_X, HALF_TRACK),
+            Wheel::steered(FRONT_X, -HALF_TRACK),
+            Wheel::fixed(MIDDLE_X, -HALF_TRACK),
+            Wheel::fixed(REAR_X, -HALF_TRACK),
         ])
         .0
     }
@@ -215,7 +234,11 @@ impl WheelLayout {
     ///
     /// # Errors
     /// [`ActuatorError::WheelCountMismatch`] unless `out.len() == self.len()`.
-    pub fn forward(&self, body: BodyVelocity, out: &mut [WheelDemand]) -> Result<(), ActuatorError> {
+    pub fn forward(
+        &self,
+        body: BodyVelocity,
+        out: &mut [WheelDemand],
+    ) -> Result<(), ActuatorError> {
         if out.len() != self.wheels.len() {
             return Err(ActuatorError::WheelCountMismatch {
                 expected: self.wheels.len(),
@@ -280,8 +303,14 @@ impl WheelLayout {
             }
         }
         if !(v.is_finite() && omega.is_finite()) {
-            return Err(ActuatorError::NonFiniteCommand { quantity: "wheel motion", value: v + omega });
+            return Err(ActuatorError::NonFiniteCommand {
+                quantity: "wheel motion",
+                value: v + omega,
+            });
         }
-        Ok(InverseSolution { velocity: BodyVelocity { v, omega }, residual_mps: sum_sq.sqrt() })
+        Ok(InverseSolution {
+            velocity: BodyVelocity { v, omega },
+            residual_mps: sum_sq.sqrt(),
+        })
     }
 }

@@ -1,0 +1,688 @@
+//! Actuator dynamics: how one actuator's output follows its command.
+//!
+//! Every model is a small state machine: [`Actuator::reset`] puts it in steady state at a value,
+//! [`Actuator::step`] holds a command over `dt` seconds and returns the output at the end of the
+//! interval. Stepping never allocates.
+
+use crate::ActuatorError;
+
+/// One actuator (a wheel's drive speed, or a steering angle): state plus a step rule.
+///
+/// Implementations must be deterministic: the same reset and the same sequence of steps give
+/// the same outputs, bit for bit.
+pub trait Actuator: Clone + Send + Sync + std::fmt::Debug {
+    /// Put the actuator in steady state with output `value` (delay lines filled with `value`).
+    fn reset(&mut self, value: f64);
+
+    /// Hold `command` over `dt_s` seconds; return the output at the end of the interval.
+    ///
+    /// # Errors
+    /// [`ActuatorError::InvalidTimeStep`] for `dt_s` ≤ 0 or not finite,
+    /// [`ActuatorError::NonFiniteCommand`] for a NaN or infinite command, and model-specific
+    /// errors (e.g. [`ActuatorError::DelayHistoryExhausted`]).
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError>;
+
+    /// [`Actuator::step`] for inputs the caller has already validated (`dt_s` finite and > 0,
+    /// `command` finite): skips the checks. Composite models call it on their stages. The
+    /// default forwards to [`Actuator::step`].
+    ///
+    /// # Errors
+    /// Model-specific errors only (e.g. [`ActuatorError::DelayHistoryExhausted`]).
+    #[inline]
+    fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        self.step(dt_s, command)
+    }
+
+    /// The current output (the value returned by the last step, or the reset value).
+    fn output(&self) -> f64;
+
+    /// True when the output always equals the command (no dynamics at all).
+    fn is_identity(&self) -> bool;
+}
+
+#[inline]
+fn check_step(dt_s: f64, command: f64) -> Result<(), ActuatorError> {
+    if !(dt_s > 0.0 && dt_s.is_finite()) {
+        return Err(ActuatorError::InvalidTimeStep { dt_s });
+    }
+    if !command.is_finite() {
+        return Err(ActuatorError::NonFiniteCommand {
+            quantity: "actuator command",
+            value: command,
+        });
+    }
+    Ok(())
+}
+
+/// The ideal actuator: output = command, instantly.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Ideal {
+    output: f64,
+}
+
+impl Ideal {
+    /// An ideal actuator at rest (output 0).
+    #[must_use]
+    pub const fn new() -> Self {
+        Self { output: 0.0 }
+    }
+}
+
+impl Actuator for Ideal {
+    fn reset(&mut self, value: f64) {
+        self.output = value;
+    }
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        check_step(dt_s, command)?;
+        self.step_unchecked(dt_s, command)
+    }
+    #[inline]
+    fn step_unchecked(&mut self, _dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        self.output = command;
+        Ok(command)
+    }
+    fn output(&self) -> f64 {
+        self.output
+    }
+    fn is_identity(&self) -> bool {
+        true
+    }
+}
+
+/// First-order lag y' = (u − y)/τ, discretised exactly for a command held over the step:
+/// y ← y + (1 − e^(−dt/τ))·(u − y). Stable and exact for any dt.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FirstOrderLag {
+    tau_s: f64,
+    output: f64,
+    /// Last step size and its gain 1 − e^(−dt/τ) (steps usually repeat the same dt).
+    cached_dt_s: f64,
+    cached_gain: f64,
+}
+
+impl FirstOrderLag {
+    /// A lag with time constant `tau_s` (s), at rest (output 0).
+    ///
+    /// # Errors
+    /// [`ActuatorError::InvalidTimeConstant`] unless `tau_s` is finite and > 0.
+    pub fn new(tau_s: f64) -> Result<Self, ActuatorError> {
+        if !(tau_s > 0.0 && tau_s.is_finite()) {
+            return Err(ActuatorError::InvalidTimeConstant { tau_s });
+        }
+        Ok(Self {
+            tau_s,
+            output: 0.0,
+            cached_dt_s: f64::NAN,
+            cached_gain: 0.0,
+        })
+    }
+
+    /// The time constant τ (s).
+    #[must_use]
+    pub fn tau_s(&self) -> f64 {
+        self.tau_s
+    }
+}
+
+impl Actuator for FirstOrderLag {
+    fn reset(&mut self, value: f64) {
+        self.output = value;
+    }
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        check_step(dt_s, command)?;
+        self.step_unchecked(dt_s, command)
+    }
+    #[inline]
+    fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        if dt_s != self.cached_dt_s {
+            // 1 − e^(−x) = −expm1(−x), accurate for small x.
+            self.cached_gain = -(-dt_s / self.tau_s).exp_m1();
+            self.cached_dt_s = dt_s;
+        }
+        self.output += self.cached_gain * (command - self.output);
+        Ok(self.output)
+    }
+    fn output(&self) -> f64 {
+        self.output
+    }
+    fn is_identity(&self) -> bool {
+        false
+    }
+}
+
+/// Pure transport delay: output(t) = command(t − delay).
+///
+/// The command history is kept as samples at the end of each step (the command held over that
+/// step), in a ring buffer allocated at construction, and read back linearly interpolated in
+/// time. When the delay is a whole number of steps the output is exactly an earlier command;
+/// otherwise it is interpolated between the two neighbouring samples. Before the first step the
+/// history is the reset value. Steps may vary in length but must not be shorter than `min_dt_s`
+/// for long, or the buffer runs out ([`ActuatorError::DelayHistoryExhausted`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Delay {
+    delay_s: f64,
+    min_dt_s: f64,
+    /// Ring buffer of (step length (s), command held over it); `head` is the newest entry.
+    samples: Vec<(f64, f64)>,
+    head: usize,
+    len: usize,
+    /// Value of the sample just older than the oldest retained one (the reset value, or the
+    /// last evicted command) and whether anything has been evicted since reset.
+    tail_value: f64,
+    evicted: bool,
+    /// Number of newest entries whose step length equals the newest one's (bitwise): within
+    /// that run the delayed sample is found by index arithmetic instead of a walk.
+    uniform_run: usize,
+    output: f64,
+}
+
+impl Delay {
+    /// Relative tolerance (of the step) within which a sample's age counts as exactly the
+    /// delay, so that delays that are whole multiples of dt return earlier commands bit for bit
+    /// despite rounding in the accumulated ages.
+    const SNAP: f64 = 1e-9;
+
+    /// A delay of `delay_s` seconds (≥ 0) for steps of at least `min_dt_s` seconds, at rest.
+    ///
+    /// The buffer holds ⌈delay/min_dt⌉ + 2 samples.
+    ///
+    /// # Errors
+    /// [`ActuatorError::InvalidDelay`], [`ActuatorError::InvalidMinTimeStep`].
+    pub fn new(delay_s: f64, min_dt_s: f64) -> Result<Self, ActuatorError> {
+        if !(delay_s >= 0.0 && delay_s.is_finite()) {
+            return Err(ActuatorError::InvalidDelay { delay_s });
+        }
+        if !(min_dt_s > 0.0 && min_dt_s.is_finite()) {
+            return Err(ActuatorError::InvalidMinTimeStep { min_dt_s });
+        }
+        let needed = (delay_s / min_dt_s).ceil();
+        // Guard against absurd sizes (e.g. a 1e-12 s min step): cap at 2^24 samples.
+        if needed > f64::from(1u32 << 24) {
+            return Err(ActuatorError::InvalidMinTimeStep { min_dt_s });
+        }
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let capacity = needed as usize + 2;
+        Ok(Self {
+            delay_s,
+            min_dt_s,
+            samples: vec![(0.0, 0.0); capacity],
+            head: 0,
+            len: 0,
+            tail_value: 0.0,
+            evicted: false,
+            uniform_run: 0,
+            output: 0.0,
+        })
+    }
+
+    /// The delay (s).
+    #[must_use]
+    pub fn delay_s(&self) -> f64 {
+        self.delay_s
+    }
+
+    /// The shortest step the buffer is sized for (s).
+    #[must_use]
+    pub fn min_dt_s(&self) -> f64 {
+        self.min_dt_s
+    }
+
+    fn push(&mut self, dt_s: f64, command: f64) {
+        let cap = self.samples.len();
+        let next = if self.len == 0 || self.head + 1 == cap {
+            0
+        } else {
+            self.head + 1
+        };
+        if self.len == cap {
+            // `next` is the oldest entry: it becomes the tail.
+            self.tail_value = self.samples[next].1;
+            self.evicted = true;
+        } else {
+            self.len += 1;
+        }
+        let same_dt = self.uniform_run > 0 && self.samples[self.head].0 == dt_s;
+        self.uniform_run = if same_dt {
+            (self.uniform_run + 1).min(self.len)
+        } else {
+            1
+        };
+        self.samples[next] = (dt_s, command);
+        self.head = next;
+    }
+
+    /// Sample `j` steps back from the newest (j == len: the tail value).
+    #[inline]
+    fn back(&self, j: usize) -> f64 {
+        if j >= self.len {
+            return self.tail_value;
+        }
+        let cap = self.samples.len();
+        self.samples[if j <= self.head {
+            self.head - j
+        } else {
+            self.head + cap - j
+        }]
+        .1
+    }
+
+    /// Fast read when the delay falls within the run of equal steps; None otherwise.
+    #[inline]
+    fn read_uniform(&self, dt_s: f64) -> Option<f64> {
+        let x = self.delay_s / dt_s;
+        let n = x.round();
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        if (x - n).abs() <= Self::SNAP {
+            let j = n as usize;
+            return (j <= self.uniform_run).then(|| self.back(j));
+        }
+        let j_f = x.floor();
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let j = j_f as usize;
+        if j < self.uniform_run {
+            let (newer, older) = (self.back(j), self.back(j + 1));
+            return Some(newer + (x - j_f) * (older - newer));
+        }
+        None
+    }
+
+    /// The delayed value: walk back from the newest sample accumulating ages.
+    fn read(&self, dt_s: f64) -> Result<f64, ActuatorError> {
+        let cap = self.samples.len();
+        let snap = Self::SNAP * dt_s;
+        let mut idx = self.head;
+        // Sample `idx` has age `age` (s); the next older one is `age + duration(idx)` old.
+        let mut age = 0.0;
+        for k in 0..self.len {
+            let (duration, value) = self.samples[idx];
+            if (age - self.delay_s).abs() <= snap {
+                return Ok(value);
+            }
+            let older_age = age + duration;
+            let older_idx = if idx == 0 { cap - 1 } else { idx - 1 };
+            let older_value = if k + 1 < self.len {
+                self.samples[older_idx].1
+            } else {
+                self.tail_value
+            };
+            if (older_age - self.delay_s).abs() <= snap {
+                return Ok(older_value);
+            }
+            if self.delay_s < older_age {
+                let f = (self.delay_s - age) / duration;
+                return Ok(value + f * (older_value - value));
+            }
+            age = older_age;
+            idx = older_idx;
+        }
+        if self.evicted {
+            Err(ActuatorError::DelayHistoryExhausted {
+                delay_s: self.delay_s,
+                min_dt_s: self.min_dt_s,
+                dt_s,
+            })
+        } else {
+            Ok(self.tail_value)
+        }
+    }
+}
+
+impl Actuator for Delay {
+    fn reset(&mut self, value: f64) {
+        self.head = 0;
+        self.len = 0;
+        self.tail_value = value;
+        self.evicted = false;
+        self.uniform_run = 0;
+        self.output = value;
+    }
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        check_step(dt_s, command)?;
+        self.step_unchecked(dt_s, command)
+    }
+    #[inline]
+    fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        self.push(dt_s, command);
+        self.output = match self.read_uniform(dt_s) {
+            Some(value) => value,
+            None => self.read(dt_s)?,
+        };
+        Ok(self.output)
+    }
+    fn output(&self) -> f64 {
+        self.output
+    }
+    fn is_identity(&self) -> bool {
+        self.delay_s == 0.0
+    }
+}
+
+/// Rate and acceleration limits: the output moves toward the command no faster than
+/// `max_rate` (units/s) and changes its rate by no more than `max_accel` (units/s²) per second.
+///
+/// With an acceleration limit the output brakes in time to stop exactly at the command: its
+/// rate is capped at the largest r whose discrete stopping distance (this step at r, then rates
+/// r − a·dt, r − 2a·dt, … down to the last positive one, then 0) fits in the remaining error.
+/// Either limit may be infinite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateLimit {
+    max_rate: f64,
+    max_accel: f64,
+    output: f64,
+    rate: f64,
+}
+
+impl RateLimit {
+    /// A limiter with `max_rate` (units/s) and `max_accel` (units/s²), both > 0 (infinite allowed).
+    ///
+    /// # Errors
+    /// [`ActuatorError::InvalidLimit`] for a limit ≤ 0 or NaN.
+    pub fn new(max_rate: f64, max_accel: f64) -> Result<Self, ActuatorError> {
+        if max_rate.is_nan() || max_rate <= 0.0 {
+            return Err(ActuatorError::InvalidLimit {
+                which: "rate",
+                value: max_rate,
+            });
+        }
+        if max_accel.is_nan() || max_accel <= 0.0 {
+            return Err(ActuatorError::InvalidLimit {
+                which: "acceleration",
+                value: max_accel,
+            });
+        }
+        Ok(Self {
+            max_rate,
+            max_accel,
+            output: 0.0,
+            rate: 0.0,
+        })
+    }
+
+    /// The current rate of change of the output (units/s).
+    #[must_use]
+    pub fn rate(&self) -> f64 {
+        self.rate
+    }
+}
+
+/// The largest rate r ≥ 0 (units/s) from which braking at `accel` in steps of `dt` covers
+/// exactly `distance`: with p = ⌈(√(1 + 8·distance/(a·dt²)) − 1)/2⌉ ≥ 1 steps,
+/// distance = dt·(p·r − a·dt·p(p − 1)/2).
+fn braking_rate(distance: f64, accel: f64, dt: f64) -> f64 {
+    let a_dt = accel * dt;
+    let q = distance / (a_dt * dt);
+    let p = (((1.0 + 8.0 * q).sqrt() - 1.0) / 2.0).ceil().max(1.0);
+    distance / (dt * p) + a_dt * (p - 1.0) / 2.0
+}
+
+impl Actuator for RateLimit {
+    fn reset(&mut self, value: f64) {
+        self.output = value;
+        self.rate = 0.0;
+    }
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        check_step(dt_s, command)?;
+        self.step_unchecked(dt_s, command)
+    }
+    #[inline]
+    fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        let error = command - self.output;
+        let mut cap = self.max_rate;
+        if self.max_accel.is_finite() {
+            cap = cap.min(braking_rate(error.abs(), self.max_accel, dt_s));
+        }
+        let wanted = (error / dt_s).clamp(-cap, cap);
+        let rate = if self.max_accel.is_finite() {
+            let a_dt = self.max_accel * dt_s;
+            wanted.clamp(self.rate - a_dt, self.rate + a_dt)
+        } else {
+            wanted
+        };
+        self.rate = rate;
+        // Land exactly on the command when the step reaches it.
+        self.output = if rate == error / dt_s {
+            command
+        } else {
+            self.output + rate * dt_s
+        };
+        Ok(self.output)
+    }
+    fn output(&self) -> f64 {
+        self.output
+    }
+    fn is_identity(&self) -> bool {
+        self.max_rate == f64::INFINITY && self.max_accel == f64::INFINITY
+    }
+}
+
+/// Saturation: the output is the command clamped to [min, max] (e.g. a ±60° steering limit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Saturation {
+    min: f64,
+    max: f64,
+    output: f64,
+}
+
+impl Saturation {
+    /// Clamp to [`min`, `max`] (either may be infinite).
+    ///
+    /// # Errors
+    /// [`ActuatorError::InvalidSaturation`] when a bound is NaN or min > max.
+    pub fn new(min: f64, max: f64) -> Result<Self, ActuatorError> {
+        if min.is_nan() || max.is_nan() || min > max {
+            return Err(ActuatorError::InvalidSaturation { min, max });
+        }
+        Ok(Self {
+            min,
+            max,
+            output: 0.0_f64.clamp(min, max),
+        })
+    }
+
+    /// Symmetric limit ±`limit`.
+    ///
+    /// # Errors
+    /// [`ActuatorError::InvalidSaturation`] when `limit` is negative or NaN.
+    pub fn symmetric(limit: f64) -> Result<Self, ActuatorError> {
+        Self::new(-limit, limit)
+    }
+}
+
+impl Actuator for Saturation {
+    fn reset(&mut self, value: f64) {
+        self.output = value.clamp(self.min, self.max);
+    }
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        check_step(dt_s, command)?;
+        self.step_unchecked(dt_s, command)
+    }
+    #[inline]
+    fn step_unchecked(&mut self, _dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        self.output = command.clamp(self.min, self.max);
+        Ok(self.output)
+    }
+    fn output(&self) -> f64 {
+        self.output
+    }
+    fn is_identity(&self) -> bool {
+        self.min == f64::NEG_INFINITY && self.max == f64::INFINITY
+    }
+}
+
+/// Two actuators in series: `first`'s output is `second`'s command (e.g. delay then lag).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain<A, B> {
+    /// The stage the command enters.
+    pub first: A,
+    /// The stage whose output is the chain's output.
+    pub second: B,
+}
+
+impl<A: Actuator, B: Actuator> Chain<A, B> {
+    /// `first` then `second`.
+    pub fn new(first: A, second: B) -> Self {
+        Self { first, second }
+    }
+}
+
+impl<A: Actuator, B: Actuator> Actuator for Chain<A, B> {
+    fn reset(&mut self, value: f64) {
+        self.first.reset(value);
+        self.second.reset(self.first.output());
+    }
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        let mid = self.first.step(dt_s, command)?;
+        self.second.step(dt_s, mid)
+    }
+    #[inline]
+    fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        let mid = self.first.step_unchecked(dt_s, command)?;
+        self.second.step_unchecked(dt_s, mid)
+    }
+    fn output(&self) -> f64 {
+        self.second.output()
+    }
+    fn is_identity(&self) -> bool {
+        self.first.is_identity() && self.second.is_identity()
+    }
+}
+
+/// One stage of a [`Dynamics`] pipeline: the built-in models as one type.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stage {
+    /// See [`Ideal`].
+    Ideal(Ideal),
+    /// See [`FirstOrderLag`].
+    Lag(FirstOrderLag),
+    /// See [`Delay`].
+    Delay(Delay),
+    /// See [`RateLimit`].
+    RateLimit(RateLimit),
+    /// See [`Saturation`].
+    Saturation(Saturation),
+}
+
+impl Actuator for Stage {
+    fn reset(&mut self, value: f64) {
+        match self {
+            Self::Ideal(a) => a.reset(value),
+            Self::Lag(a) => a.reset(value),
+            Self::Delay(a) => a.reset(value),
+            Self::RateLimit(a) => a.reset(value),
+            Self::Saturation(a) => a.reset(value),
+        }
+    }
+    #[inline]
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        match self {
+            Self::Ideal(a) => a.step(dt_s, command),
+            Self::Lag(a) => a.step(dt_s, command),
+            Self::Delay(a) => a.step(dt_s, command),
+            Self::RateLimit(a) => a.step(dt_s, command),
+            Self::Saturation(a) => a.step(dt_s, command),
+        }
+    }
+    #[inline]
+    fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        match self {
+            Self::Ideal(a) => a.step_unchecked(dt_s, command),
+            Self::Lag(a) => a.step_unchecked(dt_s, command),
+            Self::Delay(a) => a.step_unchecked(dt_s, command),
+            Self::RateLimit(a) => a.step_unchecked(dt_s, command),
+            Self::Saturation(a) => a.step_unchecked(dt_s, command),
+        }
+    }
+    fn output(&self) -> f64 {
+        match self {
+            Self::Ideal(a) => a.output(),
+            Self::Lag(a) => a.output(),
+            Self::Delay(a) => a.output(),
+            Self::RateLimit(a) => a.output(),
+            Self::Saturation(a) => a.output(),
+        }
+    }
+    fn is_identity(&self) -> bool {
+        match self {
+            Self::Ideal(a) => a.is_identity(),
+            Self::Lag(a) => a.is_identity(),
+            Self::Delay(a) => a.is_identity(),
+            Self::RateLimit(a) => a.is_identity(),
+            Self::Saturation(a) => a.is_identity(),
+        }
+    }
+}
+
+/// A pipeline of built-in stages applied in order (the command enters the first stage); an
+/// empty pipeline is the ideal actuator. This is the actuator type configured from files
+/// (see [`crate::DynamicsSpec`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Dynamics {
+    stages: Vec<Stage>,
+    /// Output of an empty pipeline.
+    output: f64,
+}
+
+impl Dynamics {
+    /// The ideal actuator (no stages).
+    #[must_use]
+    pub fn ideal() -> Self {
+        Self::default()
+    }
+
+    /// A pipeline of `stages`, command entering the first, then reset to 0.
+    #[must_use]
+    pub fn new(stages: Vec<Stage>) -> Self {
+        let mut d = Self {
+            stages,
+            output: 0.0,
+        };
+        d.reset(0.0);
+        d
+    }
+
+    /// Append a stage at the output end (the pipeline is then reset to its current output).
+    #[must_use]
+    pub fn then(mut self, stage: Stage) -> Self {
+        self.stages.push(stage);
+        let out = self.output;
+        self.reset(out);
+        self
+    }
+
+    /// The stages, command end first.
+    #[must_use]
+    pub fn stages(&self) -> &[Stage] {
+        &self.stages
+    }
+}
+
+impl Actuator for Dynamics {
+    fn reset(&mut self, value: f64) {
+        let mut v = value;
+        for s in &mut self.stages {
+            s.reset(v);
+            v = s.output();
+        }
+        self.output = v;
+    }
+    #[inline]
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        check_step(dt_s, command)?;
+        self.step_unchecked(dt_s, command)
+    }
+    #[inline]
+    fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        let mut v = command;
+        for s in &mut self.stages {
+            v = s.step_unchecked(dt_s, v)?;
+        }
+        self.output = v;
+        Ok(v)
+    }
+    fn output(&self) -> f64 {
+        self.output
+    }
+    fn is_identity(&self) -> bool {
+        self.stages.iter().all(Actuator::is_identity)
+    }
+}

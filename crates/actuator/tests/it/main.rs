@@ -1,0 +1,8 @@
+//! Integration tests for roughtraj-actuator: kinematics, dynamics, slip, the whole model, specs.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod dynamics;
+mod kinematics;
+mod model;
+mod slip;
+mod spec;
