@@ -1,7 +1,66 @@
 //! roughtraj-terrain: height fields z = h(x, y) for rough-terrain trajectory generation.
 //!
-//! (Crate documentation is being written; the `Terrain` trait below is the contract the other
-//! crates build on.)
+//! Everything a vehicle model needs from the ground: the height **and its gradient** at a world
+//! point (x, y) in one call, the upward unit normal, and the domain on which the answer exists.
+//! World frame: x, y horizontal, z up, metres (ROS REP 103).
+//!
+//! # The model
+//! A terrain is a height field z = h(x, y). [`Terrain::sample`] returns
+//! [`TerrainSample`] { h, ∂h/∂x, ∂h/∂y }; the upward unit normal is
+//! n = (−∂h/∂x, −∂h/∂y, 1)/√(1 + ∂h/∂x² + ∂h/∂y²). Queries are fallible: outside a bounded
+//! terrain ([`TerrainError::OutOfBounds`]), in a grid's no-data cell ([`TerrainError::NoData`]) or
+//! at a NaN/∞ point ([`TerrainError::NonFinite`]); nothing is silently extrapolated (grids can opt
+//! in to [`EdgeMode::Clamp`]).
+//!
+//! Surfaces, all with exact analytic gradients:
+//! - [`Plane`]: z = z₀ + sₓ·x + s_y·y;
+//! - [`Wave`]: z = A·sin(kx·x + px)·cos(ky·y + py);
+//! - [`Bump`]: z = A·exp(−((x−cx)² + (y−cy)²)/(2σ²));
+//! - [`Crater`]: with u = r/R, z = −D + (D + H)(3u² − 2u³) for r ≤ R and
+//!   z = H·exp(−((r − R)/W)²) outside (C¹: flat floor, flat rim crest at z = H, smooth decay);
+//! - [`Sum`] of terrains and [`Transformed`] (rotated by θ, then translated) copies:
+//!   h'(p) = h(R(θ)ᵀ(p − d)), ∇h' = R(θ)∇h;
+//! - [`GridTerrain`]: a regular DEM [`Grid`] (row 0 = south) with bilinear or bicubic (Keys cubic
+//!   convolution, C¹) interpolation and the gradient of that interpolant; read and written as
+//!   ESRI ASCII ([`io::esri`], rows north to south in the file) or GeoTIFF ([`io::geotiff`]).
+//!
+//! [`TerrainSpec`] describes any of these in a scenario file (TOML/JSON, tagged by `kind`) and
+//! [`TerrainSpec::build`] turns it into an `Arc<dyn Terrain>`.
+//!
+//! # Example
+//! ```
+//! use roughtraj_terrain::{Crater, Terrain, TerrainSpec};
+//!
+//! // A crater of rim radius 4 m, floor 0.5 m deep, rim 0.3 m high.
+//! let crater = Crater::new(0.0, 0.0, 4.0, 0.5, 0.3, 1.0)?;
+//! let floor = crater.sample(0.0, 0.0)?;
+//! assert_eq!(floor.height, -0.5);
+//! assert_eq!((floor.dz_dx, floor.dz_dy), (0.0, 0.0));
+//! assert!((crater.height(4.0, 0.0)? - 0.3).abs() < 1e-12); // the rim crest
+//!
+//! // The same from a scenario file.
+//! let spec: TerrainSpec = serde_json::from_str(
+//!     r#"{"kind": "sum", "terms": [
+//!         {"kind": "crater", "cx": 0, "cy": 0, "radius": 4, "depth": 0.5, "rim_height": 0.3, "rim_width": 1},
+//!         {"kind": "plane", "slope_x": 0.1}]}"#,
+//! )?;
+//! let terrain = spec.build(std::path::Path::new("."))?;
+//! let s = terrain.sample(2.0, 1.0)?;
+//! assert!((s.dz_dx - (crater.sample(2.0, 1.0)?.dz_dx + 0.1)).abs() < 1e-12);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod analytic;
+pub mod compose;
+pub mod grid;
+pub mod io;
+pub mod spec;
+
+pub use analytic::{Analytic, Bump, Crater, ParameterError, Plane, Wave};
+pub use compose::{Sum, Transformed};
+pub use grid::{EdgeMode, Grid, GridError, GridGeometry, GridTerrain, Interpolation};
+pub use io::{GridIoError, read_grid_file};
+pub use spec::{TerrainBuildError, TerrainSpec};
 
 use nalgebra::Vector3;
 
@@ -46,9 +105,39 @@ impl Domain {
     pub fn contains(&self, x: f64, y: f64) -> bool {
         match *self {
             Domain::Unbounded => x.is_finite() && y.is_finite(),
-            Domain::Rect { x_min, x_max, y_min, y_max } => {
-                x >= x_min && x <= x_max && y >= y_min && y <= y_max
-            }
+            Domain::Rect {
+                x_min,
+                x_max,
+                y_min,
+                y_max,
+            } => x >= x_min && x <= x_max && y >= y_min && y <= y_max,
+        }
+    }
+
+    /// The intersection of two domains (an empty intersection is a rectangle with min > max,
+    /// which contains no point).
+    pub fn intersect(&self, other: &Domain) -> Domain {
+        match (*self, *other) {
+            (Domain::Unbounded, d) | (d, Domain::Unbounded) => d,
+            (
+                Domain::Rect {
+                    x_min: a0,
+                    x_max: a1,
+                    y_min: b0,
+                    y_max: b1,
+                },
+                Domain::Rect {
+                    x_min: c0,
+                    x_max: c1,
+                    y_min: d0,
+                    y_max: d1,
+                },
+            ) => Domain::Rect {
+                x_min: a0.max(c0),
+                x_max: a1.min(c1),
+                y_min: b0.max(d0),
+                y_max: b1.min(d1),
+            },
         }
     }
 }
@@ -57,7 +146,9 @@ impl Domain {
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum TerrainError {
     /// The point lies outside the terrain's domain.
-    #[error("point ({x:.4}, {y:.4}) m is outside the terrain's domain {domain:?}; extend the map or keep the vehicle on it")]
+    #[error(
+        "point ({x:.4}, {y:.4}) m is outside the terrain's domain {domain:?}; extend the map or keep the vehicle on it"
+    )]
     OutOfBounds {
         /// x of the query, metres.
         x: f64,
@@ -131,37 +222,5 @@ impl<T: Terrain + ?Sized> Terrain for std::sync::Arc<T> {
     }
     fn domain(&self) -> Domain {
         (**self).domain()
-    }
-}
-
-/// A plane z = height + slope_x·x + slope_y·y (metres; slopes are dz/dx and dz/dy).
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct Plane {
-    /// Height at the origin, metres.
-    pub height: f64,
-    /// dz/dx.
-    pub slope_x: f64,
-    /// dz/dy.
-    pub slope_y: f64,
-}
-
-impl Plane {
-    /// The flat plane z = 0.
-    pub const FLAT: Plane = Plane { height: 0.0, slope_x: 0.0, slope_y: 0.0 };
-}
-
-impl Terrain for Plane {
-    fn sample(&self, x: f64, y: f64) -> Result<TerrainSample, TerrainError> {
-        if !(x.is_finite() && y.is_finite()) {
-            return Err(TerrainError::NonFinite { x, y });
-        }
-        Ok(TerrainSample {
-            height: self.height + self.slope_x * x + self.slope_y * y,
-            dz_dx: self.slope_x,
-            dz_dy: self.slope_y,
-        })
-    }
-    fn domain(&self) -> Domain {
-        Domain::Unbounded
     }
 }
