@@ -1,0 +1,164 @@
+//! The problem interface: residuals r(p), an optional analytic Jacobian, and a projection hook.
+
+/// A nonlinear system r(p) = 0 (or a least-squares problem min ‖W r(p)‖²) of a few to a few
+/// dozen unknowns.
+///
+/// `p` has [`num_params`](Problem::num_params) entries and `r` has
+/// [`num_residuals`](Problem::num_residuals) entries; their units are the problem's own (the
+/// solver only sees them through the tolerances, weights and finite-difference steps in
+/// [`SolverOptions`](crate::SolverOptions)).
+///
+/// Evaluations may fail (for a trajectory generator: the vehicle leaves the map). A failure at
+/// the initial point is returned to the caller as
+/// [`SolveError::InitialEvaluation`](crate::SolveError::InitialEvaluation); a failure at a
+/// trial point of the line search is treated as "step too long" and the step is shortened.
+pub trait Problem {
+    /// The caller's own evaluation error.
+    type Error: std::error::Error + 'static;
+
+    /// Number of unknowns n.
+    fn num_params(&self) -> usize;
+
+    /// Number of residuals m (m = n: Newton; m < n: minimum-norm steps; m > n: Gauss–Newton).
+    fn num_residuals(&self) -> usize;
+
+    /// Evaluate r(p) into `r` (every entry must be written).
+    ///
+    /// # Errors
+    /// The caller's error when `p` cannot be evaluated.
+    fn residuals(&mut self, p: &[f64], r: &mut [f64]) -> Result<(), Self::Error>;
+
+    /// Write the analytic Jacobian ∂r/∂p at `p` into `jacobian` and return `Ok(true)`, or
+    /// return `Ok(false)` (the default) to let the solver use finite differences.
+    ///
+    /// The solver always calls this at a point where [`residuals`](Problem::residuals) has just
+    /// been evaluated successfully, so an implementation may reuse state cached by that call.
+    ///
+    /// # Errors
+    /// The caller's error when the Jacobian cannot be evaluated at `p`.
+    fn jacobian(&mut self, p: &[f64], jacobian: JacobianMut<'_>) -> Result<bool, Self::Error> {
+        let _ = (p, jacobian);
+        Ok(false)
+    }
+
+    /// Map a trial point back into the feasible set (e.g. keep a duration positive). Called on
+    /// every trial point after the step and the bounds of
+    /// [`SolverOptions`](crate::SolverOptions) are applied; not called on finite-difference
+    /// probes. The default does nothing.
+    fn project(&self, p: &mut [f64]) {
+        let _ = p;
+    }
+}
+
+/// Mutable view of an m×n Jacobian J with J[(i, j)] = ∂r_i/∂p_j, stored column-major
+/// (entry (i, j) at index `j * m + i`).
+#[derive(Debug)]
+pub struct JacobianMut<'a> {
+    data: &'a mut [f64],
+    nrows: usize,
+}
+
+impl<'a> JacobianMut<'a> {
+    /// Wrap a column-major slice of `nrows * ncols` entries.
+    ///
+    /// Returns `None` when `nrows` is zero or does not divide the slice length.
+    pub fn new(data: &'a mut [f64], nrows: usize) -> Option<Self> {
+        if nrows == 0 || !data.len().is_multiple_of(nrows) {
+            return None;
+        }
+        Some(Self { data, nrows })
+    }
+
+    /// Number of residuals m (rows).
+    pub fn nrows(&self) -> usize {
+        self.nrows
+    }
+
+    /// Number of parameters n (columns).
+    pub fn ncols(&self) -> usize {
+        self.data.len() / self.nrows
+    }
+
+    /// Set ∂r_i/∂p_j. Out-of-range indices are ignored (checked with a debug assertion).
+    pub fn set(&mut self, i: usize, j: usize, value: f64) {
+        debug_assert!(
+            i < self.nrows && j < self.ncols(),
+            "Jacobian index out of range"
+        );
+        if i < self.nrows
+            && let Some(x) = self.data.get_mut(j * self.nrows + i)
+        {
+            *x = value;
+        }
+    }
+
+    /// Read ∂r_i/∂p_j (0 when out of range).
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        if i < self.nrows {
+            self.data.get(j * self.nrows + i).copied().unwrap_or(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Column j: ∂r/∂p_j, m entries (empty when out of range).
+    pub fn column_mut(&mut self, j: usize) -> &mut [f64] {
+        let m = self.nrows;
+        self.data.get_mut(j * m..(j + 1) * m).unwrap_or(&mut [])
+    }
+
+    /// The whole column-major storage.
+    pub fn as_mut_slice(&mut self) -> &mut [f64] {
+        self.data
+    }
+}
+
+/// A [`Problem`] built from a residual closure (finite-difference Jacobian, no projection).
+///
+/// ```
+/// use roughtraj_newton::{FnProblem, Problem};
+/// let mut p = FnProblem::new(1, 1, |x: &[f64], r: &mut [f64]| {
+///     r[0] = x[0] * x[0] - 2.0;
+///     Ok::<(), std::convert::Infallible>(())
+/// });
+/// let mut r = [0.0];
+/// p.residuals(&[1.0], &mut r).unwrap();
+/// assert_eq!(r[0], -1.0);
+/// ```
+#[derive(Debug, Clone)]
+pub struct FnProblem<F> {
+    num_params: usize,
+    num_residuals: usize,
+    f: F,
+}
+
+impl<F> FnProblem<F> {
+    /// A problem with `num_params` unknowns and `num_residuals` residuals computed by `f(p, r)`.
+    pub fn new(num_params: usize, num_residuals: usize, f: F) -> Self {
+        Self {
+            num_params,
+            num_residuals,
+            f,
+        }
+    }
+}
+
+impl<F, E> Problem for FnProblem<F>
+where
+    F: FnMut(&[f64], &mut [f64]) -> Result<(), E>,
+    E: std::error::Error + 'static,
+{
+    type Error = E;
+
+    fn num_params(&self) -> usize {
+        self.num_params
+    }
+
+    fn num_residuals(&self) -> usize {
+        self.num_residuals
+    }
+
+    fn residuals(&mut self, p: &[f64], r: &mut [f64]) -> Result<(), E> {
+        (self.f)(p, r)
+    }
+}

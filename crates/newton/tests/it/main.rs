@@ -1,0 +1,9 @@
+//! Integration tests for roughtraj-newton: problems with known answers, failure handling,
+//! option validation, allocation counts.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+mod failures;
+mod least_squares;
+mod min_norm;
+mod square;
