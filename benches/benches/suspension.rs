@@ -1,8 +1,109 @@
-//! Criterion benchmarks for roughtraj-suspension (being written).
-#![allow(missing_docs)]
+//! Criterion benchmarks for roughtraj-suspension: Rocky 7 settles with the disc contact model,
+//! cold (no seed: best-fit-plane guess) and warm (seeded from the configuration settled 2 cm
+//! away), on the oracle's two-wave analytic terrain and on a bicubic grid sampled from it.
+#![allow(clippy::expect_used)]
+use std::hint::black_box;
+
 use criterion::{Criterion, criterion_group, criterion_main};
+use roughtraj_suspension::{
+    Configuration, ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler,
+};
+use roughtraj_terrain::{Grid, GridGeometry, GridTerrain, Interpolation, Sum, Terrain, Wave};
 
-fn placeholder(_c: &mut Criterion) {}
+const N: usize = 64;
 
-criterion_group!(benches, placeholder);
-criterion_main!(benches);
+/// N pseudo-random poses in [−1.4, 1.4]² × (−π, π] (fixed LCG seed).
+fn poses() -> Vec<PlanarPose> {
+    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move |lo: f64, hi: f64| {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((s >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    (0..N)
+        .map(|_| PlanarPose {
+            x: next(-1.4, 1.4),
+            y: next(-1.4, 1.4),
+            yaw: next(-3.14159, 3.14159),
+        })
+        .collect()
+}
+
+fn oracle_terrain() -> Sum<Wave> {
+    Sum::new(vec![
+        Wave::new(0.08, 1.3, 0.9, 0.5, -0.2).expect("finite"),
+        Wave::new(0.04, 0.0, 2.7, std::f64::consts::FRAC_PI_2, 1.1).expect("finite"),
+    ])
+}
+
+fn bench_terrain<T: Terrain>(c: &mut Criterion, name: &str, terrain: &T) {
+    let poses = poses();
+    let mut settler = Settler::new(
+        RockerBogie::rocky7(),
+        ContactModel::Disc,
+        SettleOptions::default(),
+    );
+    // Seeds: each pose's configuration settled 2 cm behind it along its heading.
+    let seeds: Vec<Configuration> = poses
+        .iter()
+        .map(|p| {
+            let behind = PlanarPose {
+                x: p.x - 0.02 * p.yaw.cos(),
+                y: p.y - 0.02 * p.yaw.sin(),
+                yaw: p.yaw,
+            };
+            settler.settle(terrain, behind, None, &[]).expect("settles")
+        })
+        .collect();
+    let mut k = 0usize;
+    c.bench_function(&format!("suspension/rocky7_disc_cold/{name}"), |b| {
+        b.iter(|| {
+            k = (k + 1) % N;
+            black_box(settler.settle(terrain, black_box(poses[k]), None, &[]))
+        })
+    });
+    c.bench_function(&format!("suspension/rocky7_disc_warm_2cm/{name}"), |b| {
+        b.iter(|| {
+            k = (k + 1) % N;
+            black_box(settler.settle(terrain, black_box(poses[k]), Some(&seeds[k]), &[]))
+        })
+    });
+    let mut vertical = Settler::new(
+        RockerBogie::rocky7(),
+        ContactModel::Vertical,
+        SettleOptions::default(),
+    );
+    c.bench_function(
+        &format!("suspension/rocky7_vertical_warm_2cm/{name}"),
+        |b| {
+            b.iter(|| {
+                k = (k + 1) % N;
+                black_box(vertical.settle(terrain, black_box(poses[k]), Some(&seeds[k]), &[]))
+            })
+        },
+    );
+}
+
+fn benches(c: &mut Criterion) {
+    let analytic = oracle_terrain();
+    bench_terrain(c, "two_waves", &analytic);
+    // 2 cm bicubic grid over [−2.5, 2.5]² sampled from the same surface.
+    let geometry = GridGeometry {
+        origin_x: -2.5,
+        origin_y: -2.5,
+        spacing_x: 0.02,
+        spacing_y: 0.02,
+        ncols: 251,
+        nrows: 251,
+    };
+    let grid = Grid::sample_terrain(&analytic, geometry).expect("grid");
+    bench_terrain(
+        c,
+        "bicubic_grid_2cm",
+        &GridTerrain::new(grid, Interpolation::Bicubic),
+    );
+}
+
+criterion_group!(suspension, benches);
+criterion_main!(suspension);

@@ -1,1 +1,200 @@
-//! placeholder: this crate is being written (see its issue).
+//! roughtraj-suspension: where a wheeled rover sits on a known terrain — altitude, attitude and
+//! suspension joint angles — for a given planar pose (x, y, yaw). Embeddable alone: it needs only
+//! `roughtraj-terrain`.
+//!
+//! # The model
+//! Frames: world x, y horizontal, z up; body x forward, y left, z up, origin at the vehicle's
+//! reference point. The body-to-world rotation is `R = Rz(ψ)·Ry(θ)·Rx(φ)` (yaw ψ, pitch θ with
+//! + = nose down, roll φ with + = left side up). Wheel `i`'s centre in the world is
+//!
+//! ```text
+//! c_i = (x, y, z) + R(ψ, θ, φ) · b_i(q)
+//! ```
+//!
+//! where `b_i(q)` is its body-frame centre as a function of the suspension coordinates `q` (for
+//! a rocker-bogie with a differential: rocker ρ — left +ρ, right −ρ — and the bogies β_l, β_r).
+//! With the pose (x, y, ψ) held, [`Settler::settle`] solves for the unknowns `u = (z, φ, θ, q)`
+//! such that every wheel touches the terrain `z = h(x, y)`: one contact residual per wheel,
+//!
+//! * [`ContactModel::Vertical`]: `e_i = c_i,z − r − h(c_i,x, c_i,y)` (contact a radius straight
+//!   below the centre);
+//! * [`ContactModel::Disc`]: `e_i = min_a [p_i,z(a) − h(p_i,x(a), p_i,y(a))]` over the rim
+//!   `p_i(a) = c_i + r·R·W_i·(sin a, 0, −cos a)` in the wheel plane (`W_i`: wheel frame, steering
+//!   included). At the minimum the rim is tangent to the local terrain plane.
+//!
+//! Newton's method drives `e(u) = 0` with the analytic Jacobian
+//! `∂e_i/∂u_j = N_i · ∂p_i/∂u_j`, `N_i = (−h_x, −h_y, 1)` at the contact point (by the envelope
+//! theorem the rim angle's variation drops out). Rocky 7 has 6 unknowns and 6 residuals; a rigid
+//! chassis with more than 3 wheels is solved in the least-squares sense.
+//!
+//! # Example
+//! ```
+//! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
+//! use roughtraj_suspension::terrain::Plane;
+//!
+//! let mut settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default());
+//! let ground = Plane { height: 0.0, slope_x: 0.1, slope_y: 0.0 }; // 10 % uphill along +x
+//! let pose = PlanarPose { x: 1.0, y: 2.0, yaw: 0.0 };
+//! let first = settler.settle(&ground, pose, None, &[]).unwrap();
+//! assert!(first.max_residual < 1e-6);
+//! assert!((first.pitch + 0.1_f64.atan()).abs() < 1e-3); // nose up on the slope
+//! // Warm start from the previous configuration, a little further along.
+//! let next = settler.settle(&ground, PlanarPose { x: 1.01, ..pose }, Some(&first), &[]).unwrap();
+//! assert_eq!(next.joints().len(), 4); // rocker_left, rocker_right, bogie_left, bogie_right
+//! assert!(next.iterations <= 3);
+//! ```
+
+mod contact;
+mod error;
+mod rigid;
+mod rocker_bogie;
+mod settle;
+mod suspension;
+
+pub use roughtraj_terrain as terrain;
+
+pub use contact::ContactModel;
+pub use error::{GeometryError, SettleError, StopReason};
+pub use rigid::RigidChassis;
+pub use rocker_bogie::{RockerBogie, RockerBogieGeometry, RockerBogieSide};
+pub use settle::{Evaluation, MAX_UNKNOWNS, SettleOptions, Settler, SuspensionState};
+pub use suspension::{JointLimit, Suspension, WheelFrame};
+
+use nalgebra::Vector3;
+
+/// Most wheels a suspension may have (fixed capacity: [`Configuration`] is `Copy`, no heap).
+pub const MAX_WHEELS: usize = 8;
+/// Most joints (and independent coordinates) a suspension may have.
+pub const MAX_JOINTS: usize = 8;
+
+/// The vehicle's planar pose: the reference point's horizontal position and the heading.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct PlanarPose {
+    /// World x of the reference point, m.
+    pub x: f64,
+    /// World y of the reference point, m.
+    pub y: f64,
+    /// Yaw (heading), rad, counter-clockwise from world +x.
+    pub yaw: f64,
+}
+
+/// One wheel's contact with the terrain (world frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelContact {
+    /// Contact point, world frame, m.
+    pub point: Vector3<f64>,
+    /// Upward unit terrain normal at the contact point.
+    pub normal: Vector3<f64>,
+    /// Contact residual (vertical clearance of the wheel's lowest point above the terrain), m;
+    /// negative when the wheel is below the ground.
+    pub residual: f64,
+}
+
+impl WheelContact {
+    /// No contact computed yet (zero point, upward normal, zero residual).
+    pub const NONE: WheelContact = WheelContact {
+        point: Vector3::new(0.0, 0.0, 0.0),
+        normal: Vector3::new(0.0, 0.0, 1.0),
+        residual: 0.0,
+    };
+}
+
+/// A settled configuration: the vehicle's altitude, attitude and joint angles at a pose, with
+/// every wheel's contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Configuration {
+    /// Altitude of the reference point, world frame, m.
+    pub z: f64,
+    /// Roll, rad (+ = left side up), wrapped to (−π, π].
+    pub roll: f64,
+    /// Pitch, rad (+ = nose down), wrapped to (−π, π].
+    pub pitch: f64,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// Largest |contact residual|, m.
+    pub max_residual: f64,
+    pose: PlanarPose,
+    joints: [f64; MAX_JOINTS],
+    joint_count: usize,
+    contacts: [WheelContact; MAX_WHEELS],
+    contact_angles: [f64; MAX_WHEELS],
+    wheel_count: usize,
+    contact_model: Option<ContactModel>,
+}
+
+impl Configuration {
+    /// A configuration to seed [`Settler::settle`] with, from an altitude (m), an attitude
+    /// (rad) and joint angles (rad, in [`Suspension::joint_names`] order). It has no contacts
+    /// and an infinite residual.
+    ///
+    /// # Errors
+    /// [`SettleError::InvalidSuspension`] if more than [`MAX_JOINTS`] joints are given,
+    /// [`SettleError::NonFinite`] for a non-finite number.
+    pub fn from_state(z: f64, roll: f64, pitch: f64, joints: &[f64]) -> Result<Self, SettleError> {
+        if joints.len() > MAX_JOINTS {
+            return Err(SettleError::InvalidSuspension {
+                reason: "more than MAX_JOINTS joint angles given",
+            });
+        }
+        for (what, value) in [("z", z), ("roll", roll), ("pitch", pitch)]
+            .into_iter()
+            .chain(joints.iter().map(|j| ("joint angle", *j)))
+        {
+            if !value.is_finite() {
+                return Err(SettleError::NonFinite { what, value });
+            }
+        }
+        let mut j = [0.0; MAX_JOINTS];
+        for (d, s) in j.iter_mut().zip(joints) {
+            *d = *s;
+        }
+        Ok(Self {
+            z,
+            roll,
+            pitch,
+            iterations: 0,
+            max_residual: f64::INFINITY,
+            pose: PlanarPose::default(),
+            joints: j,
+            joint_count: joints.len(),
+            contacts: [WheelContact::NONE; MAX_WHEELS],
+            contact_angles: [0.0; MAX_WHEELS],
+            wheel_count: 0,
+            contact_model: None,
+        })
+    }
+
+    /// Joint angles, rad, in [`Suspension::joint_names`] order (Rocky 7: rocker_left,
+    /// rocker_right, bogie_left, bogie_right).
+    pub fn joints(&self) -> &[f64] {
+        self.joints.get(..self.joint_count).unwrap_or(&[])
+    }
+
+    /// Each wheel's contact, in [`Suspension::wheel_names`] order.
+    pub fn contacts(&self) -> &[WheelContact] {
+        self.contacts.get(..self.wheel_count).unwrap_or(&[])
+    }
+
+    /// The pose this configuration was settled at.
+    pub fn pose(&self) -> PlanarPose {
+        self.pose
+    }
+
+    /// Rim angle of each wheel's contact point (disc model), rad: 0 is the wheel frame's
+    /// lowest point, positive is forward. Zero for the vertical model.
+    pub fn contact_angles(&self) -> &[f64] {
+        self.contact_angles.get(..self.wheel_count).unwrap_or(&[])
+    }
+
+    /// The contact model the configuration was settled with (`None` for a hand-made seed).
+    pub fn contact_model(&self) -> Option<ContactModel> {
+        self.contact_model
+    }
+
+    /// Body-to-world rotation `Rz(yaw)·Ry(pitch)·Rx(roll)`.
+    pub fn rotation(&self) -> nalgebra::Matrix3<f64> {
+        suspension::rot_z(self.pose.yaw)
+            * suspension::rot_y(self.pitch)
+            * suspension::rot_x(self.roll)
+    }
+}

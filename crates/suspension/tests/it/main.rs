@@ -1,0 +1,10 @@
+//! Integration tests of roughtraj-suspension: closed forms, finite differences, brute-force
+//! contacts, an independent simulator's results, and error handling.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+mod errors;
+mod jacobian;
+mod oracle;
+mod planes;
+mod random_terrain;
