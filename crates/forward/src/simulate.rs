@@ -1,0 +1,582 @@
+//! The forward simulator: commands → actuation → kinetic model → suspension, step by step.
+
+use roughtraj_actuator::{ActuationModel, Attitude, BodyVelocity};
+use roughtraj_suspension::{
+    Configuration, MAX_WHEELS, PlanarPose, SettleError, Settler, Suspension,
+};
+use roughtraj_terrain::Terrain;
+
+use crate::{Controls, ForwardError};
+
+/// Numerical integrator for the kinetic model (x, y, yaw).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Forward Euler, the paper's (eq. 19–20): one suspension settle per step. First order.
+    #[default]
+    Euler,
+    /// Explicit midpoint (RK2): the suspension is also settled at the half-step pose. Second order.
+    Midpoint,
+    /// Classical Runge–Kutta 4: the suspension is settled at the three intermediate poses.
+    /// Fourth order in the kinematics (the actuator outputs are interpolated linearly within a
+    /// step unless the actuation is the identity).
+    Rk4,
+}
+
+/// Whether the terrain's shape enters the simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TerrainMode {
+    /// Settle the suspension on the terrain at every step (the 3D model).
+    #[default]
+    Full,
+    /// Skip the suspension: attitude zero, z = 0 (the flat-terrain, 2D model). The terrain is not
+    /// queried at all.
+    Flat,
+}
+
+/// Settings of the forward simulation.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimOptions {
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Longest time step, s.
+    pub max_dt_s: f64,
+    /// Longest distance step, m: no step covers more than this at the largest commanded speed,
+    /// so terrain features are not skipped (keep it a fraction of the wheel radius / grid cell).
+    pub max_ds_m: f64,
+    /// Largest number of steps a simulation may take (guards against absurd durations).
+    pub max_steps: usize,
+    /// Whether the terrain is used.
+    pub terrain_mode: TerrainMode,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            integrator: Integrator::Euler,
+            max_dt_s: 0.05,
+            max_ds_m: 0.025,
+            max_steps: 1_000_000,
+            terrain_mode: TerrainMode::Full,
+        }
+    }
+}
+
+impl SimOptions {
+    /// Checks that the step sizes are positive and finite.
+    pub fn validate(&self) -> Result<(), ForwardError> {
+        if !(self.max_dt_s.is_finite() && self.max_dt_s > 0.0) {
+            return Err(ForwardError::InvalidOption {
+                field: "max_dt_s",
+                value: self.max_dt_s,
+                reason: "must be a positive number of seconds",
+            });
+        }
+        if !(self.max_ds_m.is_finite() && self.max_ds_m > 0.0) {
+            return Err(ForwardError::InvalidOption {
+                field: "max_ds_m",
+                value: self.max_ds_m,
+                reason: "must be a positive number of metres",
+            });
+        }
+        if self.max_steps == 0 {
+            return Err(ForwardError::InvalidOption {
+                field: "max_steps",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Where and how the vehicle starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StartState {
+    /// Planar pose (x, y m; yaw rad) of the reference point in the world.
+    pub pose: PlanarPose,
+    /// Achieved body velocity at t = 0; the actuators start in steady state at it.
+    pub velocity: BodyVelocity,
+    /// A configuration to seed the first settle (e.g. from a previous plan), or None.
+    pub seed: Option<Configuration>,
+}
+
+impl StartState {
+    /// A start at `pose` moving at `velocity`, with no seed.
+    pub fn new(pose: PlanarPose, velocity: BodyVelocity) -> Self {
+        Self {
+            pose,
+            velocity,
+            seed: None,
+        }
+    }
+}
+
+/// The vehicle's state at one instant of a simulation (one trajectory sample).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleState {
+    /// Time since the start, s.
+    pub t: f64,
+    /// Reference point x, m (world).
+    pub x: f64,
+    /// Reference point y, m (world).
+    pub y: f64,
+    /// Reference point altitude, m (0 in flat mode).
+    pub z: f64,
+    /// Roll, rad (+ left side up).
+    pub roll: f64,
+    /// Pitch, rad (+ nose down).
+    pub pitch: f64,
+    /// Yaw, rad, wrapped to (−π, π].
+    pub yaw: f64,
+    /// Yaw, rad, unwrapped (continuous along the trajectory).
+    pub yaw_unwrapped: f64,
+    /// Commanded forward speed, m/s.
+    pub v_cmd: f64,
+    /// Commanded yaw rate, rad/s.
+    pub omega_cmd: f64,
+    /// Achieved forward speed, m/s.
+    pub v: f64,
+    /// Achieved yaw rate, rad/s.
+    pub omega: f64,
+    /// Arc length ∫|v| dt travelled so far, m.
+    pub arc_length: f64,
+    /// Step index (0 at the start).
+    pub step: usize,
+    /// The settled suspension (joints, contacts), or None in flat mode.
+    pub configuration: Option<Configuration>,
+}
+
+/// A full simulated trajectory: one sample per step, the start included.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Samples at t = 0, t₁, …, t_f.
+    pub samples: Vec<VehicleState>,
+    /// Names of the suspension joints (the order of [`Configuration::joints`]).
+    pub joint_names: Vec<&'static str>,
+    /// Names of the wheels (the order of [`Configuration::contacts`]).
+    pub wheel_names: Vec<&'static str>,
+}
+
+impl Trajectory {
+    /// The last sample (at t_f).
+    pub fn terminal(&self) -> Option<&VehicleState> {
+        self.samples.last()
+    }
+
+    /// Arc length ∫|v| dt of the whole trajectory, m.
+    pub fn arc_length(&self) -> f64 {
+        self.samples.last().map_or(0.0, |s| s.arc_length)
+    }
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_angle(angle: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut a = angle.rem_euclid(TAU);
+    if a > PI {
+        a -= TAU;
+    }
+    a
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Pose3 {
+    x: f64,
+    y: f64,
+    yaw: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Rate {
+    dx: f64,
+    dy: f64,
+    dyaw: f64,
+}
+
+/// The simply actuated, terrain-following kinetic model (paper eq. 13).
+#[inline]
+fn rate(pose: Pose3, attitude: Attitude, u: BodyVelocity) -> Rate {
+    let (sy, cy) = pose.yaw.sin_cos();
+    let cp = attitude.pitch.cos();
+    Rate {
+        dx: cy * cp * u.v,
+        dy: sy * cp * u.v,
+        dyaw: attitude.roll.cos() / cp * u.omega,
+    }
+}
+
+#[inline]
+fn advance(pose: Pose3, r: Rate, h: f64) -> Pose3 {
+    Pose3 {
+        x: pose.x + r.dx * h,
+        y: pose.y + r.dy * h,
+        yaw: pose.yaw + r.dyaw * h,
+    }
+}
+
+/// Predicts the motion of a vehicle (suspension `S`, actuation `A`) under given controls.
+///
+/// Owns its scratch state (the settler, a working copy of the actuation model), so repeated
+/// terminal-only simulations do not allocate.
+#[derive(Debug, Clone)]
+pub struct Simulator<S: Suspension, A: ActuationModel> {
+    settler: Settler<S>,
+    actuation: A,
+    options: SimOptions,
+    steering: [f64; MAX_WHEELS],
+}
+
+impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
+    /// A simulator for the vehicle made of `settler` and `actuation`.
+    pub fn new(
+        settler: Settler<S>,
+        actuation: A,
+        options: SimOptions,
+    ) -> Result<Self, ForwardError> {
+        options.validate()?;
+        Ok(Self {
+            settler,
+            actuation,
+            options,
+            steering: [0.0; MAX_WHEELS],
+        })
+    }
+
+    /// The settings.
+    pub fn options(&self) -> &SimOptions {
+        &self.options
+    }
+
+    /// Replaces the settings.
+    pub fn set_options(&mut self, options: SimOptions) -> Result<(), ForwardError> {
+        options.validate()?;
+        self.options = options;
+        Ok(())
+    }
+
+    /// The suspension solver.
+    pub fn settler(&self) -> &Settler<S> {
+        &self.settler
+    }
+
+    /// Mutable access to the suspension solver (e.g. to settle a single pose).
+    pub fn settler_mut(&mut self) -> &mut Settler<S> {
+        &mut self.settler
+    }
+
+    /// The actuation model (its state is reset at the start of every simulation).
+    pub fn actuation(&self) -> &A {
+        &self.actuation
+    }
+
+    /// Number of steps a simulation of `controls` takes with the current settings:
+    /// max(⌈t_f / max_dt⌉, ⌈max|v_cmd|·t_f / max_ds⌉), with max|v_cmd| sampled at 33 points.
+    pub fn step_count<C: Controls>(&self, controls: &C) -> Result<usize, ForwardError> {
+        let t_f = controls.duration();
+        if !(t_f.is_finite() && t_f > 0.0) {
+            return Err(ForwardError::InvalidDuration { duration: t_f });
+        }
+        const SAMPLES: usize = 32;
+        let mut v_max: f64 = 0.0;
+        for i in 0..=SAMPLES {
+            let v = controls.command(t_f * i as f64 / SAMPLES as f64).v;
+            if !v.is_finite() {
+                return Err(ForwardError::NonFiniteParameter {
+                    name: "v(t)".to_string(),
+                });
+            }
+            v_max = v_max.max(v.abs());
+        }
+        let n_t = (t_f / self.options.max_dt_s).ceil();
+        let n_s = (v_max * t_f / self.options.max_ds_m).ceil();
+        let n = n_t.max(n_s).max(1.0);
+        if n > self.options.max_steps as f64 {
+            return Err(ForwardError::TooManySteps {
+                steps: n,
+                max: self.options.max_steps,
+            });
+        }
+        Ok(n as usize)
+    }
+
+    /// Simulates and returns the terminal state only; allocation-free per step.
+    ///
+    /// `steps` fixes the number of (equal) steps; None uses [`Simulator::step_count`]. The
+    /// inverse solver fixes it while it differentiates, so the step count does not jump between
+    /// perturbed simulations.
+    pub fn simulate_terminal<T: Terrain + ?Sized, C: Controls>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        controls: &C,
+        steps: Option<usize>,
+    ) -> Result<VehicleState, ForwardError> {
+        self.run(terrain, start, controls, steps, &mut |_| {})
+    }
+
+    /// Simulates and records every step.
+    pub fn simulate_trajectory<T: Terrain + ?Sized, C: Controls>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        controls: &C,
+        steps: Option<usize>,
+    ) -> Result<Trajectory, ForwardError> {
+        let n = match steps {
+            Some(n) => n,
+            None => self.step_count(controls)?,
+        };
+        let mut samples = Vec::with_capacity(n + 1);
+        self.run(terrain, start, controls, Some(n), &mut |s| samples.push(*s))?;
+        let suspension = self.settler.suspension();
+        Ok(Trajectory {
+            samples,
+            joint_names: suspension.joint_names().to_vec(),
+            wheel_names: suspension.wheel_names().to_vec(),
+        })
+    }
+
+    fn settle<T: Terrain + ?Sized>(
+        &mut self,
+        terrain: &T,
+        pose: Pose3,
+        seed: Option<&Configuration>,
+        step: usize,
+        t: f64,
+    ) -> Result<Option<Configuration>, ForwardError> {
+        if self.options.terrain_mode == TerrainMode::Flat {
+            return Ok(None);
+        }
+        let n_wheels = self.settler.suspension().wheel_count();
+        let steering: &[f64] = if n_wheels == self.actuation.wheel_count() && n_wheels <= MAX_WHEELS
+        {
+            self.actuation
+                .steering_angles(&mut self.steering[..n_wheels]);
+            &self.steering[..n_wheels]
+        } else {
+            &[]
+        };
+        let planar = PlanarPose {
+            x: pose.x,
+            y: pose.y,
+            yaw: pose.yaw,
+        };
+        match self.settler.settle(terrain, planar, seed, steering) {
+            Ok(c) => Ok(Some(c)),
+            Err(source) => Err(map_settle_error(source, step, t, pose)),
+        }
+    }
+
+    fn run<T: Terrain + ?Sized, C: Controls>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        controls: &C,
+        steps: Option<usize>,
+        sink: &mut dyn FnMut(&VehicleState),
+    ) -> Result<VehicleState, ForwardError> {
+        let p = start.pose;
+        for (field, value) in [
+            ("pose.x", p.x),
+            ("pose.y", p.y),
+            ("pose.yaw", p.yaw),
+            ("velocity.v", start.velocity.v),
+            ("velocity.omega", start.velocity.omega),
+        ] {
+            if !value.is_finite() {
+                return Err(ForwardError::NonFiniteStart { field });
+            }
+        }
+        let t_f = controls.duration();
+        let n = match steps {
+            Some(n) => n.max(1),
+            None => self.step_count(controls)?,
+        };
+        if !(t_f.is_finite() && t_f > 0.0) {
+            return Err(ForwardError::InvalidDuration { duration: t_f });
+        }
+        let dt = t_f / n as f64;
+        self.actuation
+            .reset(start.velocity)
+            .map_err(|source| ForwardError::Actuation {
+                step: 0,
+                t: 0.0,
+                source,
+            })?;
+        let identity = self.actuation.is_identity();
+        let integrator = self.options.integrator;
+
+        let mut pose = Pose3 {
+            x: p.x,
+            y: p.y,
+            yaw: p.yaw,
+        };
+        let mut config = self.settle(terrain, pose, start.seed.as_ref(), 0, 0.0)?;
+        let mut u = start.velocity;
+        let cmd0 = controls.command(0.0);
+        let mut state = make_state(0.0, pose, config.as_ref(), cmd0, u, 0.0, 0);
+        sink(&state);
+
+        for k in 0..n {
+            let t0 = k as f64 * dt;
+            let t1 = if k + 1 == n { t_f } else { (k + 1) as f64 * dt };
+            let h = t1 - t0;
+            let attitude = attitude_of(config.as_ref());
+            let cmd1 = controls.command(t1);
+            let u1 = self.actuation.step(h, cmd1, attitude).map_err(|source| {
+                ForwardError::Actuation {
+                    step: k + 1,
+                    t: t1,
+                    source,
+                }
+            })?;
+            let velocity_at = |t: f64, w: f64| -> BodyVelocity {
+                if identity {
+                    controls.command(t)
+                } else {
+                    BodyVelocity {
+                        v: u.v + (u1.v - u.v) * w,
+                        omega: u.omega + (u1.omega - u.omega) * w,
+                    }
+                }
+            };
+            let (next, ds) = match integrator {
+                Integrator::Euler => {
+                    let r = rate(pose, attitude, u);
+                    (advance(pose, r, h), u.v.abs() * h)
+                }
+                Integrator::Midpoint => {
+                    let um = velocity_at(t0 + 0.5 * h, 0.5);
+                    let r1 = rate(pose, attitude, u);
+                    let pm = advance(pose, r1, 0.5 * h);
+                    let cm = self.settle(terrain, pm, config.as_ref(), k + 1, t0 + 0.5 * h)?;
+                    let r2 = rate(pm, attitude_of(cm.as_ref()), um);
+                    (advance(pose, r2, h), um.v.abs() * h)
+                }
+                Integrator::Rk4 => {
+                    let um = velocity_at(t0 + 0.5 * h, 0.5);
+                    let tm = t0 + 0.5 * h;
+                    let k1 = rate(pose, attitude, u);
+                    let p2 = advance(pose, k1, 0.5 * h);
+                    let c2 = self.settle(terrain, p2, config.as_ref(), k + 1, tm)?;
+                    let k2 = rate(p2, attitude_of(c2.as_ref()), um);
+                    let p3 = advance(pose, k2, 0.5 * h);
+                    let c3 = self.settle(terrain, p3, c2.as_ref(), k + 1, tm)?;
+                    let k3 = rate(p3, attitude_of(c3.as_ref()), um);
+                    let p4 = advance(pose, k3, h);
+                    let c4 = self.settle(terrain, p4, c3.as_ref(), k + 1, t1)?;
+                    let k4 = rate(p4, attitude_of(c4.as_ref()), u1);
+                    let r = Rate {
+                        dx: (k1.dx + 2.0 * k2.dx + 2.0 * k3.dx + k4.dx) / 6.0,
+                        dy: (k1.dy + 2.0 * k2.dy + 2.0 * k3.dy + k4.dy) / 6.0,
+                        dyaw: (k1.dyaw + 2.0 * k2.dyaw + 2.0 * k3.dyaw + k4.dyaw) / 6.0,
+                    };
+                    let ds = (u.v.abs() + 4.0 * um.v.abs() + u1.v.abs()) / 6.0 * h;
+                    (advance(pose, r, h), ds)
+                }
+            };
+            if !(next.x.is_finite() && next.y.is_finite() && next.yaw.is_finite()) {
+                return Err(ForwardError::NonFiniteState { step: k + 1, t: t1 });
+            }
+            pose = next;
+            config = self.settle(terrain, pose, config.as_ref(), k + 1, t1)?;
+            u = u1;
+            state = make_state(
+                t1,
+                pose,
+                config.as_ref(),
+                cmd1,
+                u,
+                state.arc_length + ds,
+                k + 1,
+            );
+            sink(&state);
+        }
+        Ok(state)
+    }
+}
+
+fn map_settle_error(source: SettleError, step: usize, t: f64, pose: Pose3) -> ForwardError {
+    if matches!(source, SettleError::OffTerrain { .. }) {
+        ForwardError::LeftTerrain {
+            step,
+            t,
+            x: pose.x,
+            y: pose.y,
+            source,
+        }
+    } else {
+        ForwardError::Suspension {
+            step,
+            t,
+            x: pose.x,
+            y: pose.y,
+            source,
+        }
+    }
+}
+
+#[inline]
+fn attitude_of(config: Option<&Configuration>) -> Attitude {
+    config.map_or(Attitude::default(), |c| Attitude {
+        roll: c.roll,
+        pitch: c.pitch,
+    })
+}
+
+fn make_state(
+    t: f64,
+    pose: Pose3,
+    config: Option<&Configuration>,
+    cmd: BodyVelocity,
+    u: BodyVelocity,
+    arc_length: f64,
+    step: usize,
+) -> VehicleState {
+    VehicleState {
+        t,
+        x: pose.x,
+        y: pose.y,
+        z: config.map_or(0.0, |c| c.z),
+        roll: config.map_or(0.0, |c| c.roll),
+        pitch: config.map_or(0.0, |c| c.pitch),
+        yaw: wrap_angle(pose.yaw),
+        yaw_unwrapped: pose.yaw,
+        v_cmd: cmd.v,
+        omega_cmd: cmd.omega,
+        v: u.v,
+        omega: u.omega,
+        arc_length,
+        step,
+        configuration: config.copied(),
+    }
+}
+
+/// The identity actuation: achieved = commanded, no wheels, no state. The flat-terrain (2D)
+/// model of the inverse solver uses it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IdentityActuation;
+
+impl ActuationModel for IdentityActuation {
+    fn reset(&mut self, _initial: BodyVelocity) -> Result<(), roughtraj_actuator::ActuatorError> {
+        Ok(())
+    }
+    fn step(
+        &mut self,
+        _dt: f64,
+        command: BodyVelocity,
+        _attitude: Attitude,
+    ) -> Result<BodyVelocity, roughtraj_actuator::ActuatorError> {
+        Ok(command)
+    }
+    fn is_identity(&self) -> bool {
+        true
+    }
+    fn wheel_count(&self) -> usize {
+        0
+    }
+    fn steering_angles(&self, _out: &mut [f64]) {}
+}
