@@ -1,1 +1,64 @@
-//! placeholder: this crate is being written (see its issue).
+//! roughtraj-inverse: trajectory generation on rough terrain by inverting the forward model.
+//!
+//! # The method (Howard & Kelly, §3, §5)
+//! Find control parameters p (the ω polynomial's a, b, c, the speed slope d, the duration t_f)
+//! whose *predicted* motion — through the terrain-following suspension, the actuator dynamics and
+//! the wheel slip of roughtraj-forward — ends at the goal posture. With x(p) the terminal state
+//! and x_g the goal, Newton's method on r(p) = x(p) − x_g:
+//!
+//! p ← p + Δp,  Δp = −J⁺ r,  J = ∂x/∂p by forward finite differences (eq. 4),
+//!
+//! where J⁺ is J⁻¹ for square systems (ideal actuators: free a, b, c, t_f for x, y, ψ, ω), the
+//! right pseudo-inverse Jᵀ(JJᵀ)⁻¹ — the minimum-norm step — when there are more parameters than
+//! constraints (actuator dynamics or slip: free a, b, c, d, t_f), and least squares when there
+//! are more constraints than parameters. The steps are shortened by a backtracking line search
+//! when they do not reduce the error, t_f is kept positive, and the step count of the simulation
+//! is held fixed while differentiating so the Jacobian is smooth.
+//!
+//! Initialisation chain: a closed-form guess from the goal geometry ([`flat_guess`]) → the flat,
+//! ideal-actuator (2D) solve → the full 3D solve seeded from the 2D answer. The result also
+//! reports where the 2D answer would have taken the vehicle on the real terrain ([`FlatMiss`]),
+//! the paper's headline number.
+//!
+//! Converged means every constrained terminal component within its tolerance (defaults 1 mm,
+//! 1 mm, 0.01 rad, 0.01 rad/s).
+//!
+//! # Example
+//! ```
+//! use roughtraj_actuator::{Actuation, BodyVelocity};
+//! use roughtraj_forward::{SimOptions, StartState};
+//! use roughtraj_inverse::{Generator, GeneratorOptions, Goal};
+//! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
+//! use roughtraj_terrain::Plane;
+//!
+//! let settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default());
+//! let mut generator = Generator::new(
+//!     settler,
+//!     Actuation::rocky7_ideal(),
+//!     SimOptions::default(),
+//!     GeneratorOptions::default(),
+//! )
+//! .unwrap();
+//! let hill = Plane { height: 0.0, slope_x: 0.05, slope_y: 0.1 };
+//! let start = StartState::new(PlanarPose::default(), BodyVelocity::new(1.0, 0.0));
+//! let goal = Goal { x: 4.0, y: 2.0, yaw: 0.6, v: 1.0, omega: 0.0 };
+//! let solution = generator.generate(&hill, &start, &goal).unwrap();
+//! assert!(solution.converged());
+//! assert!(solution.error().distance() < 1.5e-3);
+//! println!("{} iterations", solution.stage.iterations);
+//! ```
+
+mod generate;
+mod goal;
+mod guess;
+mod problem;
+
+pub use generate::{
+    FlatMiss, Generator, GeneratorOptions, InverseError, IterationSummary, Solution, SpeedFreedom,
+    Stage,
+};
+pub use goal::{Component, Constraints, Goal, TerminalError, Tolerances};
+pub use guess::{FlatGuess, arc_length_heuristic, flat_guess};
+pub use roughtraj_newton::Termination;
+
+pub use roughtraj_forward as forward;

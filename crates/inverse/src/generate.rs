@@ -1,0 +1,668 @@
+//! The trajectory generator: closed-form guess → flat (2D) solve → full (3D) solve.
+
+use roughtraj_actuator::ActuationModel;
+use roughtraj_forward::{
+    Controls, ForwardError, IdentityActuation, PolynomialControls, SimOptions, Simulator,
+    SpeedProfile, StartState, TerrainMode, Trajectory,
+};
+use roughtraj_newton::{IterationRecord, Termination};
+use roughtraj_suspension::{Settler, Suspension};
+use roughtraj_terrain::{Plane, Terrain};
+
+use crate::goal::{Component, Constraints, Goal, TerminalError, Tolerances};
+use crate::guess::flat_guess;
+use crate::problem::TrajectoryProblem;
+
+/// How the commanded speed profile is parameterised in the 3D solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedFreedom {
+    /// Tie d to v_f when the actuation is the identity and v is not constrained (the paper's
+    /// 4×4 case); otherwise free d (the 4×5 minimum-norm case, or 5×5 with v constrained).
+    #[default]
+    Auto,
+    /// Always tie d = (v_f − v0)/t_f.
+    Tied,
+    /// Always free d.
+    Free,
+}
+
+/// Settings of the generator.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GeneratorOptions {
+    /// Constrained terminal components.
+    pub constraints: Constraints,
+    /// Tolerances per component.
+    pub tolerances: Tolerances,
+    /// Newton iterations allowed in the 3D solve.
+    pub max_iterations: usize,
+    /// Newton iterations allowed in the flat solve.
+    pub max_flat_iterations: usize,
+    /// Finite-difference probe size of the 3D solve (terminal effect, rad or m).
+    pub fd_effect: f64,
+    /// Finite-difference probe size of the flat solve (its model is noise-free).
+    pub flat_fd_effect: f64,
+    /// Tolerance factor of the flat solve (its tolerances are the 3D ones times this).
+    pub flat_tolerance_factor: f64,
+    /// Speed profile freedom in the 3D solve.
+    pub speed: SpeedFreedom,
+    /// Degree of the ω polynomial (3 = the paper's cubic).
+    pub omega_degree: usize,
+    /// Skip the 3D solve (return the flat solution, driven on the terrain).
+    pub flat_only: bool,
+}
+
+impl Default for GeneratorOptions {
+    fn default() -> Self {
+        Self {
+            constraints: Constraints::default(),
+            tolerances: Tolerances::default(),
+            max_iterations: 25,
+            max_flat_iterations: 40,
+            fd_effect: 1e-4,
+            flat_fd_effect: 1e-6,
+            flat_tolerance_factor: 0.1,
+            speed: SpeedFreedom::Auto,
+            omega_degree: 3,
+            flat_only: false,
+        }
+    }
+}
+
+/// One Newton iteration of a solve, for reports and plots.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct IterationSummary {
+    /// 0 for the initial point.
+    pub iteration: usize,
+    /// Largest |r_i| / tol_i (≤ 1 ⇔ converged).
+    pub max_scaled_error: f64,
+    /// Position miss √(Δx² + Δy²) if x and y are constrained, else 0, m.
+    pub position_error_m: f64,
+    /// Fraction of the Newton step taken.
+    pub step_fraction: f64,
+    /// Forward simulations so far.
+    pub simulations: usize,
+}
+
+/// The outcome of one Newton solve (flat or 3D).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stage {
+    /// Why the solver stopped.
+    pub termination: Termination,
+    /// Newton iterations (accepted steps).
+    pub iterations: usize,
+    /// Forward simulations run.
+    pub simulations: usize,
+    /// Terminal error of the returned controls (achieved − goal).
+    pub error: TerminalError,
+    /// The controls (the best iterate when not converged).
+    pub controls: PolynomialControls,
+    /// Per-iteration summaries, the initial point first.
+    pub history: Vec<IterationSummary>,
+}
+
+impl Stage {
+    /// Whether every constrained component is within tolerance.
+    pub fn converged(&self) -> bool {
+        self.termination.is_converged()
+    }
+}
+
+/// Where the flat (2D) solution takes the vehicle on the real terrain: the paper's headline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlatMiss {
+    /// Terminal error of the 2D controls simulated with the full model.
+    pub error: TerminalError,
+    /// Position miss, m.
+    pub distance_m: f64,
+    /// Position miss as a percentage of the arc length of that motion.
+    pub percent_of_arc: f64,
+    /// The motion itself.
+    pub trajectory: Trajectory,
+}
+
+/// A generated trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// The flat, ideal-actuator (2D) solve that seeded the 3D solve.
+    pub flat: Stage,
+    /// The 2D solution driven over the real terrain with the full model (None when that
+    /// motion fails, e.g. leaves the map; see `flat_miss_error`).
+    pub flat_miss: Option<FlatMiss>,
+    /// Why the 2D solution could not be driven on the terrain, if it could not.
+    pub flat_miss_error: Option<String>,
+    /// The 3D solve (a copy of the flat stage when `flat_only`).
+    pub stage: Stage,
+    /// The full trajectory of the final controls on the real terrain.
+    pub trajectory: Trajectory,
+}
+
+impl Solution {
+    /// Whether the final controls meet every constrained component within tolerance.
+    pub fn converged(&self) -> bool {
+        self.stage.converged()
+    }
+
+    /// The final controls.
+    pub fn controls(&self) -> &PolynomialControls {
+        &self.stage.controls
+    }
+
+    /// The final terminal error.
+    pub fn error(&self) -> &TerminalError {
+        &self.stage.error
+    }
+}
+
+/// Why trajectory generation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum InverseError {
+    /// A goal or start component is NaN or infinite.
+    #[error("the goal or start has a non-finite component `{field}`")]
+    NonFinite {
+        /// The offending field.
+        field: &'static str,
+    },
+    /// The goal cannot be approached by the primitive (e.g. zero mean speed, goal at the start).
+    #[error("no initial guess for this goal: {reason}")]
+    NoInitialGuess {
+        /// Why.
+        reason: &'static str,
+    },
+    /// The options are invalid.
+    #[error("invalid generator option `{field}`: {reason}")]
+    InvalidOption {
+        /// The option.
+        field: &'static str,
+        /// What a valid value is.
+        reason: &'static str,
+    },
+    /// No component is constrained.
+    #[error("no terminal component is constrained; constrain at least one of x, y, yaw, omega, v")]
+    NothingConstrained,
+    /// The forward model failed at the initial point of a solve (e.g. the guess leaves the map).
+    #[error("the {stage} solve could not start: {source}")]
+    Start {
+        /// "flat" or "3D".
+        stage: &'static str,
+        /// The forward model's error.
+        source: Box<ForwardError>,
+    },
+    /// The Newton solver rejected its set-up.
+    #[error("the {stage} Newton solver could not run: {message}")]
+    Solver {
+        /// "flat" or "3D".
+        stage: &'static str,
+        /// The solver's message.
+        message: String,
+    },
+    /// The solve ran but did not converge: the best iterate is attached.
+    #[error(
+        "the {stage} solve did not converge ({termination:?} after {iterations} iterations); best terminal error: x {:.4} m, y {:.4} m, yaw {:.4} rad, omega {:.4} rad/s, v {:.4} m/s",
+        best.error().x, best.error().y, best.error().yaw, best.error().omega, best.error().v
+    )]
+    NotConverged {
+        /// "flat" or "3D".
+        stage: &'static str,
+        /// Why the solver stopped.
+        termination: Termination,
+        /// Iterations taken.
+        iterations: usize,
+        /// The best iterate: its controls, error and trajectory.
+        best: Box<Solution>,
+    },
+}
+
+/// Trajectory generator for a vehicle (suspension `S`, actuation `A`).
+///
+/// Holds two forward models: the full one (terrain, suspension, actuation) and the flat,
+/// ideal-actuator one used for the 2D solve that seeds it.
+#[derive(Debug, Clone)]
+pub struct Generator<S: Suspension + Clone, A: ActuationModel> {
+    full: Simulator<S, A>,
+    flat: Simulator<S, IdentityActuation>,
+    options: GeneratorOptions,
+}
+
+impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
+    /// A generator for the vehicle made of `settler` and `actuation`, simulated with `sim`.
+    pub fn new(
+        settler: Settler<S>,
+        actuation: A,
+        sim: SimOptions,
+        options: GeneratorOptions,
+    ) -> Result<Self, InverseError> {
+        validate(&options)?;
+        let flat_opts = SimOptions {
+            terrain_mode: TerrainMode::Flat,
+            ..sim
+        };
+        let full = Simulator::new(settler.clone(), actuation, sim).map_err(|source| {
+            InverseError::Start {
+                stage: "3D",
+                source: Box::new(source),
+            }
+        })?;
+        let flat = Simulator::new(settler, IdentityActuation, flat_opts).map_err(|source| {
+            InverseError::Start {
+                stage: "flat",
+                source: Box::new(source),
+            }
+        })?;
+        Ok(Self {
+            full,
+            flat,
+            options,
+        })
+    }
+
+    /// The settings.
+    pub fn options(&self) -> &GeneratorOptions {
+        &self.options
+    }
+
+    /// Replaces the settings.
+    pub fn set_options(&mut self, options: GeneratorOptions) -> Result<(), InverseError> {
+        validate(&options)?;
+        self.options = options;
+        Ok(())
+    }
+
+    /// The full forward model.
+    pub fn simulator(&mut self) -> &mut Simulator<S, A> {
+        &mut self.full
+    }
+
+    /// Solves the flat, ideal-actuator problem only (seeded by the closed-form guess).
+    pub fn solve_flat(&mut self, start: &StartState, goal: &Goal) -> Result<Stage, InverseError> {
+        check_inputs(start, goal)?;
+        let o = &self.options;
+        let guess = flat_guess(
+            goal.x,
+            goal.y,
+            goal.yaw,
+            goal.omega,
+            start.velocity.v,
+            goal.v,
+            start.velocity.omega,
+        )
+        .ok_or(InverseError::NoInitialGuess {
+            reason: "the goal is at the start, or the mean of v0 and v_f is not positive \
+                     (the linear speed profile cannot reach it)",
+        })?;
+        let mut controls = PolynomialControls::new(
+            start.velocity.v,
+            start.velocity.omega,
+            o.omega_degree,
+            SpeedProfile::TerminalSpeed { v_f: goal.v },
+            guess.t_f,
+        )
+        .map_err(|source| InverseError::Start {
+            stage: "flat",
+            source: Box::new(source),
+        })?;
+        let mut p = controls.params().to_vec();
+        for (k, c) in guess.abc.iter().enumerate().take(o.omega_degree) {
+            p[k] = *c;
+        }
+        controls
+            .set_params(&p)
+            .map_err(|source| InverseError::Start {
+                stage: "flat",
+                source: Box::new(source),
+            })?;
+        let components: Vec<Component> = o
+            .constraints
+            .components()
+            .filter(|c| *c != Component::V)
+            .collect();
+        if components.is_empty() {
+            return Err(InverseError::NothingConstrained);
+        }
+        let mut tolerances = o.tolerances;
+        for t in [
+            &mut tolerances.x_m,
+            &mut tolerances.y_m,
+            &mut tolerances.yaw_rad,
+            &mut tolerances.omega_rad_s,
+        ] {
+            *t *= o.flat_tolerance_factor;
+        }
+        let (fd, iters) = (o.flat_fd_effect, o.max_flat_iterations);
+        newton_stage(
+            "flat",
+            &mut self.flat,
+            &Plane::FLAT,
+            start,
+            goal,
+            &components,
+            &tolerances,
+            controls,
+            fd,
+            iters,
+        )
+    }
+
+    /// Generates a trajectory on `terrain`: closed-form guess → flat solve → 3D solve.
+    ///
+    /// Returns the solution when it converges, and [`InverseError::NotConverged`] with the best
+    /// iterate otherwise.
+    pub fn generate<T: Terrain + ?Sized>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        goal: &Goal,
+    ) -> Result<Solution, InverseError> {
+        let flat = self.solve_flat(start, goal)?;
+        if !flat.converged() && flat.error.distance() > 0.25 * goal.distance() {
+            // A flat solution this far off is no seed; report it rather than chase it in 3D.
+            let trajectory = self
+                .flat
+                .simulate_trajectory(&Plane::FLAT, start, &flat.controls, None)
+                .map_err(|source| InverseError::Start {
+                    stage: "flat",
+                    source: Box::new(source),
+                })?;
+            let iterations = flat.iterations;
+            let termination = flat.termination;
+            let best = Solution {
+                stage: flat.clone(),
+                flat,
+                flat_miss: None,
+                flat_miss_error: Some("the flat solve did not converge".to_string()),
+                trajectory,
+            };
+            return Err(InverseError::NotConverged {
+                stage: "flat",
+                termination,
+                iterations,
+                best: Box::new(best),
+            });
+        }
+        let (flat_miss, flat_miss_error) = match self.drive(terrain, start, goal, &flat.controls) {
+            Ok(m) => (Some(m), None),
+            Err(e) => (None, Some(e.to_string())),
+        };
+        let o = self.options.clone();
+        let stage = if o.flat_only {
+            let mut s = flat.clone();
+            s.error = flat_miss.as_ref().map_or(s.error, |m| m.error);
+            s.termination = if s.error.within(&o.constraints, &o.tolerances) {
+                Termination::Converged
+            } else {
+                Termination::IterationLimit
+            };
+            s
+        } else {
+            let tie = match o.speed {
+                SpeedFreedom::Tied => true,
+                SpeedFreedom::Free => false,
+                SpeedFreedom::Auto => self.full.actuation().is_identity() && !o.constraints.v,
+            };
+            let controls = if tie {
+                flat.controls
+            } else {
+                flat.controls
+                    .with_speed_profile(SpeedProfile::Polynomial { degree: 1 })
+                    .map_err(|source| InverseError::Start {
+                        stage: "3D",
+                        source: Box::new(source),
+                    })?
+            };
+            let components: Vec<Component> = o.constraints.components().collect();
+            newton_stage(
+                "3D",
+                &mut self.full,
+                terrain,
+                start,
+                goal,
+                &components,
+                &o.tolerances,
+                controls,
+                o.fd_effect,
+                o.max_iterations,
+            )?
+        };
+        let trajectory = self
+            .full
+            .simulate_trajectory(terrain, start, &stage.controls, None)
+            .map_err(|source| InverseError::Start {
+                stage: "3D",
+                source: Box::new(source),
+            })?;
+        let converged = stage.converged();
+        let (termination, iterations) = (stage.termination, stage.iterations);
+        let solution = Solution {
+            flat,
+            flat_miss,
+            flat_miss_error,
+            stage,
+            trajectory,
+        };
+        if converged {
+            Ok(solution)
+        } else {
+            Err(InverseError::NotConverged {
+                stage: "3D",
+                termination,
+                iterations,
+                best: Box::new(solution),
+            })
+        }
+    }
+
+    /// Drives `controls` over `terrain` with the full model and measures the miss.
+    fn drive<T: Terrain + ?Sized>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        goal: &Goal,
+        controls: &PolynomialControls,
+    ) -> Result<FlatMiss, ForwardError> {
+        let trajectory = self
+            .full
+            .simulate_trajectory(terrain, start, controls, None)?;
+        let end = trajectory
+            .terminal()
+            .copied()
+            .ok_or(ForwardError::InvalidDuration {
+                duration: controls.duration(),
+            })?;
+        let error = TerminalError::between(&end, start.pose, goal);
+        let arc = trajectory.arc_length();
+        let distance_m = error.distance();
+        let percent_of_arc = if arc > 0.0 {
+            100.0 * distance_m / arc
+        } else {
+            f64::NAN
+        };
+        Ok(FlatMiss {
+            error,
+            distance_m,
+            percent_of_arc,
+            trajectory,
+        })
+    }
+}
+
+fn validate(o: &GeneratorOptions) -> Result<(), InverseError> {
+    let t = &o.tolerances;
+    for (field, v) in [
+        ("tolerances.x_m", t.x_m),
+        ("tolerances.y_m", t.y_m),
+        ("tolerances.yaw_rad", t.yaw_rad),
+        ("tolerances.omega_rad_s", t.omega_rad_s),
+        ("tolerances.v_m_s", t.v_m_s),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(InverseError::InvalidOption {
+                field,
+                reason: "must be positive",
+            });
+        }
+    }
+    if !(o.fd_effect.is_finite() && o.fd_effect > 0.0) {
+        return Err(InverseError::InvalidOption {
+            field: "fd_effect",
+            reason: "must be positive",
+        });
+    }
+    if !(o.flat_fd_effect.is_finite() && o.flat_fd_effect > 0.0) {
+        return Err(InverseError::InvalidOption {
+            field: "flat_fd_effect",
+            reason: "must be positive",
+        });
+    }
+    if !(o.flat_tolerance_factor.is_finite() && o.flat_tolerance_factor > 0.0) {
+        return Err(InverseError::InvalidOption {
+            field: "flat_tolerance_factor",
+            reason: "must be positive",
+        });
+    }
+    if o.omega_degree == 0 || o.omega_degree > roughtraj_forward::MAX_DEGREE {
+        return Err(InverseError::InvalidOption {
+            field: "omega_degree",
+            reason: "must be between 1 and 7",
+        });
+    }
+    if o.max_iterations == 0 || o.max_flat_iterations == 0 {
+        return Err(InverseError::InvalidOption {
+            field: "max_iterations",
+            reason: "must be at least 1",
+        });
+    }
+    if o.constraints.count() == 0 {
+        return Err(InverseError::NothingConstrained);
+    }
+    Ok(())
+}
+
+fn check_inputs(start: &StartState, goal: &Goal) -> Result<(), InverseError> {
+    for (field, v) in [
+        ("start.x", start.pose.x),
+        ("start.y", start.pose.y),
+        ("start.yaw", start.pose.yaw),
+        ("start.v", start.velocity.v),
+        ("start.omega", start.velocity.omega),
+        ("goal.x", goal.x),
+        ("goal.y", goal.y),
+        ("goal.yaw", goal.yaw),
+        ("goal.v", goal.v),
+        ("goal.omega", goal.omega),
+    ] {
+        if !v.is_finite() {
+            return Err(InverseError::NonFinite { field });
+        }
+    }
+    Ok(())
+}
+
+/// Runs one Newton solve of `controls` against the goal on `terrain`.
+#[allow(clippy::too_many_arguments)]
+fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
+    stage: &'static str,
+    sim: &mut Simulator<S, A>,
+    terrain: &T,
+    start: &StartState,
+    goal: &Goal,
+    components: &[Component],
+    tolerances: &Tolerances,
+    controls: PolynomialControls,
+    fd_effect: f64,
+    max_iterations: usize,
+) -> Result<Stage, InverseError> {
+    let n = controls.params().len();
+    let m = components.len();
+    let tol: Vec<f64> = components.iter().map(|c| tolerances.of(*c)).collect();
+    let mut options = roughtraj_newton::SolverOptions::new(tol);
+    options.max_iterations = max_iterations;
+    // Trust limit per step: the duration may change by at most 50% per step.
+    let t0 = controls.duration();
+    let mut max_step = vec![f64::INFINITY; n];
+    max_step[n - 1] = 0.5 * t0.max(0.1);
+    options.max_step = Some(max_step);
+    let mut p = controls.params().to_vec();
+    let min_duration = 1e-3 * t0.max(1e-3);
+    let mut problem = TrajectoryProblem::new(
+        sim,
+        terrain,
+        start,
+        goal,
+        components,
+        controls,
+        fd_effect,
+        min_duration,
+    );
+    let mut history: Vec<IterationSummary> = Vec::new();
+    let has_xy = components.contains(&Component::X) && components.contains(&Component::Y);
+    let ix = components.iter().position(|c| *c == Component::X);
+    let iy = components.iter().position(|c| *c == Component::Y);
+    let mut observer = |r: &IterationRecord<'_>| {
+        let position_error_m = match (has_xy, ix, iy) {
+            (true, Some(ix), Some(iy)) => r.residuals[ix].hypot(r.residuals[iy]),
+            _ => 0.0,
+        };
+        history.push(IterationSummary {
+            iteration: r.iteration,
+            max_scaled_error: r.max_scaled_residual,
+            position_error_m,
+            step_fraction: r.step_fraction,
+            simulations: r.residual_evaluations,
+        });
+    };
+    let mut solver =
+        roughtraj_newton::Solver::new(n, m, options).map_err(|e| InverseError::Solver {
+            stage,
+            message: e.to_string(),
+        })?;
+    let report = solver.solve_observed(&mut problem, &mut p, &mut observer);
+    let report = match report {
+        Ok(r) => r,
+        Err(roughtraj_newton::SolveError::InitialEvaluation(source)) => {
+            return Err(InverseError::Start {
+                stage,
+                source: Box::new(source),
+            });
+        }
+        Err(e) => {
+            return Err(InverseError::Solver {
+                stage,
+                message: e.to_string(),
+            });
+        }
+    };
+    // Re-evaluate at the returned point to get its terminal error.
+    let mut controls = problem.controls;
+    controls
+        .set_params(&p)
+        .map_err(|source| InverseError::Start {
+            stage,
+            source: Box::new(source),
+        })?;
+    let simulations = problem.evaluations + 1;
+    let end = sim_terminal(problem.sim, terrain, start, &controls).map_err(|source| {
+        InverseError::Start {
+            stage,
+            source: Box::new(source),
+        }
+    })?;
+    let error = TerminalError::between(&end, start.pose, goal);
+    Ok(Stage {
+        termination: report.termination,
+        iterations: report.iterations,
+        simulations,
+        error,
+        controls,
+        history,
+    })
+}
+
+fn sim_terminal<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
+    sim: &mut Simulator<S, A>,
+    terrain: &T,
+    start: &StartState,
+    controls: &PolynomialControls,
+) -> Result<roughtraj_forward::VehicleState, ForwardError> {
+    sim.simulate_terminal(terrain, start, controls, None)
+}

@@ -1,0 +1,37 @@
+use roughtraj_actuator::{Actuation, BodyVelocity, Rocky7Actuation};
+use roughtraj_forward::{SimOptions, StartState};
+use roughtraj_inverse::{Generator, GeneratorOptions};
+use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
+
+pub fn rocky7(actuation: Actuation) -> Generator<RockerBogie, Actuation> {
+    let settler = Settler::new(
+        RockerBogie::rocky7(),
+        ContactModel::Disc,
+        SettleOptions::default(),
+    );
+    Generator::new(
+        settler,
+        actuation,
+        SimOptions::default(),
+        GeneratorOptions::default(),
+    )
+    .unwrap()
+}
+
+pub fn ideal() -> Generator<RockerBogie, Actuation> {
+    rocky7(Actuation::rocky7_ideal())
+}
+
+pub fn lag_and_slip() -> Generator<RockerBogie, Actuation> {
+    let settings = Rocky7Actuation {
+        drive_tau_s: 0.1,
+        steer_tau_s: 0.2,
+        slip: roughtraj_actuator::SlipSpec::Constant { fraction: 0.05 },
+        ..Rocky7Actuation::default()
+    };
+    rocky7(Actuation::rocky7(&settings).unwrap())
+}
+
+pub fn origin(v: f64) -> StartState {
+    StartState::new(PlanarPose::default(), BodyVelocity::new(v, 0.0))
+}

@@ -1,0 +1,95 @@
+//! The paper's §6.1 experiment.
+
+use roughtraj_inverse::{Goal, Solution};
+use roughtraj_terrain::Crater;
+
+use crate::common::{ideal, lag_and_slip, origin};
+
+/// The issue's crater: radius 4.5 m centred 1.0 m ahead and 0.5 m left of the start, depth
+/// 1.5 m, rim height 0.4 m, rim width 1.0 m.
+fn crater() -> Crater {
+    Crater::new(1.0, 0.5, 4.5, 1.5, 0.4, 1.0).unwrap()
+}
+
+const GOAL: Goal = Goal {
+    x: 3.0,
+    y: 5.0,
+    yaw: 1.0,
+    v: 1.0,
+    omega: 0.0,
+};
+
+fn check_on_goal(solution: &Solution) {
+    let e = solution.error();
+    assert!(e.x.abs() < 1e-3 && e.y.abs() < 1e-3, "position error {e:?}");
+    assert!(
+        e.yaw.abs() < 0.01 && e.omega.abs() < 0.01,
+        "heading error {e:?}"
+    );
+    // the recorded trajectory ends where the solver says it does
+    let end = solution.trajectory.terminal().unwrap();
+    assert!((end.x - 3.0).abs() < 1e-3 && (end.y - 5.0).abs() < 1e-3);
+    // and every wheel of every sample is on the crater
+    let crater = crater();
+    for s in &solution.trajectory.samples {
+        for c in s.configuration.unwrap().contacts() {
+            let h = roughtraj_terrain::Terrain::height(&crater, c.point.x, c.point.y).unwrap();
+            assert!(
+                (c.point.z - h).abs() < 1e-5,
+                "wheel off the ground at t = {}",
+                s.t
+            );
+        }
+    }
+}
+
+#[test]
+fn crater_2d_solution_misses_and_3d_solve_converges_in_a_handful_of_iterations() {
+    let solution = ideal().generate(&crater(), &origin(1.0), &GOAL).unwrap();
+    let miss = solution.flat_miss.as_ref().unwrap();
+    // the paper saw 6.2% (45.3 cm); the issue asks for 3–10%
+    assert!(
+        miss.percent_of_arc > 3.0 && miss.percent_of_arc < 10.0,
+        "2D miss {:.3} m = {:.2}%",
+        miss.distance_m,
+        miss.percent_of_arc
+    );
+    assert!(solution.flat.converged(), "the flat solve itself converged");
+    assert!(solution.flat.error.distance() < 1e-4);
+    assert!(
+        solution.stage.iterations <= 5,
+        "{} iterations",
+        solution.stage.iterations
+    );
+    // 4×4: a, b, c, t_f
+    assert_eq!(
+        roughtraj_forward::Controls::params(solution.controls()).len(),
+        4
+    );
+    check_on_goal(&solution);
+    // the history starts at the 2D miss and ends within tolerance
+    let h = &solution.stage.history;
+    assert!((h[0].position_error_m - miss.distance_m).abs() < 1e-9);
+    assert!(h.last().unwrap().max_scaled_error <= 1.0);
+}
+
+#[test]
+fn crater_with_actuator_lag_and_slip_converges_as_a_minimum_norm_problem() {
+    let solution = lag_and_slip()
+        .generate(&crater(), &origin(1.0), &GOAL)
+        .unwrap();
+    // 4×5: a, b, c, d, t_f
+    assert_eq!(
+        roughtraj_forward::Controls::params(solution.controls()).len(),
+        5
+    );
+    assert!(
+        solution.stage.iterations <= 10,
+        "{} iterations",
+        solution.stage.iterations
+    );
+    check_on_goal(&solution);
+    // lag and slip make the 2D answer miss by more than the terrain alone
+    let miss = solution.flat_miss.as_ref().unwrap();
+    assert!(miss.distance_m > 0.3, "2D miss {}", miss.distance_m);
+}

@@ -1,0 +1,9 @@
+//! Integration tests of roughtraj-inverse: the paper's crater, planar goals, reachable random
+//! goals on rough terrain, and failures that must be typed errors.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+mod crater;
+mod failures;
+mod planar;
+mod rough;

@@ -1,0 +1,104 @@
+//! The flat, ideal-actuator solver on the standard planar target grid.
+
+use roughtraj_inverse::Goal;
+
+use crate::common::{ideal, origin};
+
+#[test]
+fn planar_solver_converges_on_the_whole_standard_target_grid() {
+    let mut generator = ideal();
+    let start = origin(1.0);
+    let mut failures = Vec::new();
+    let mut total = 0;
+    let mut max_iterations = 0;
+    for x in [5.0, 10.0, 15.0, 20.0, 25.0, 30.0] {
+        for y in [-10.0, -5.0, 0.0, 5.0, 10.0] {
+            for yaw_deg in [-60.0_f64, -30.0, 0.0, 30.0, 60.0] {
+                total += 1;
+                let goal = Goal {
+                    x,
+                    y,
+                    yaw: yaw_deg.to_radians(),
+                    v: 1.0,
+                    omega: 0.0,
+                };
+                match generator.solve_flat(&start, &goal) {
+                    Ok(stage) if stage.converged() => {
+                        // independent check: the returned error really is within tolerance
+                        let e = stage.error;
+                        assert!(e.x.abs() <= 1e-3 && e.y.abs() <= 1e-3 && e.yaw.abs() <= 0.01);
+                        max_iterations = max_iterations.max(stage.iterations);
+                    }
+                    other => failures.push((x, y, yaw_deg, format!("{other:?}"))),
+                }
+            }
+        }
+    }
+    assert_eq!(total, 150);
+    assert!(
+        failures.is_empty(),
+        "{} of 150 failed: {failures:#?}",
+        failures.len()
+    );
+    assert!(max_iterations <= 15, "max iterations {max_iterations}");
+}
+
+#[test]
+fn straight_goal_is_solved_by_the_closed_form_guess_alone() {
+    let stage = ideal()
+        .solve_flat(
+            &origin(1.0),
+            &Goal {
+                x: 6.0,
+                y: 0.0,
+                yaw: 0.0,
+                v: 1.0,
+                omega: 0.0,
+            },
+        )
+        .unwrap();
+    assert!(stage.converged());
+    assert_eq!(
+        stage.iterations, 0,
+        "the guess is exact for a straight line"
+    );
+    let p = roughtraj_forward::Controls::params(&stage.controls);
+    assert!(p[..3].iter().all(|c| c.abs() < 1e-12));
+    assert!((p[3] - 6.0).abs() < 1e-6);
+}
+
+#[test]
+fn circular_arc_goal_recovers_constant_curvature() {
+    // a quarter circle of radius 4 m at 1 m/s: x = y = 4, yaw = π/2, and ω = 0.25 throughout
+    let start = roughtraj_forward::StartState::new(
+        roughtraj_suspension::PlanarPose::default(),
+        roughtraj_actuator::BodyVelocity::new(1.0, 0.25),
+    );
+    let goal = Goal {
+        x: 4.0,
+        y: 4.0,
+        yaw: std::f64::consts::FRAC_PI_2,
+        v: 1.0,
+        omega: 0.25,
+    };
+    let mut generator = ideal();
+    let mut options = generator.options().clone();
+    options.tolerances.x_m = 1e-5;
+    options.tolerances.y_m = 1e-5;
+    options.tolerances.yaw_rad = 1e-5;
+    options.tolerances.omega_rad_s = 1e-5;
+    generator.set_options(options).unwrap();
+    let stage = generator.solve_flat(&start, &goal).unwrap();
+    assert!(stage.converged());
+    let p = roughtraj_forward::Controls::params(&stage.controls);
+    // Euler with 2.5 cm steps: the arc is exact to O(ds), so a, b, c are small and t_f ≈ 2π
+    assert!(
+        (p[3] - std::f64::consts::PI * 2.0).abs() < 0.02,
+        "t_f {}",
+        p[3]
+    );
+    assert!(
+        p[0].abs() < 5e-3 && p[1].abs() < 5e-3 && p[2].abs() < 5e-3,
+        "{p:?}"
+    );
+}
