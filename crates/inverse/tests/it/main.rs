@@ -6,4 +6,5 @@ mod common;
 mod crater;
 mod failures;
 mod planar;
+mod robustness;
 mod rough;
