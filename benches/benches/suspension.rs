@@ -1,6 +1,7 @@
 //! Criterion benchmarks for roughtraj-suspension: Rocky 7 settles with the disc contact model,
 //! cold (no seed: best-fit-plane guess) and warm (seeded from the configuration settled 2 cm
-//! away), on the oracle's two-wave analytic terrain and on a bicubic grid sampled from it.
+//! away), on the oracle's two-wave analytic terrain and on a bicubic grid sampled from it; and the
+//! forward simulator's pattern, a chain of settles 2.5 cm apart each seeded by the previous one.
 #![allow(clippy::expect_used)]
 use std::hint::black_box;
 
@@ -67,6 +68,37 @@ fn bench_terrain<T: Terrain>(c: &mut Criterion, name: &str, terrain: &T) {
         b.iter(|| {
             k = (k + 1) % N;
             black_box(settler.settle(terrain, black_box(poses[k]), Some(&seeds[k]), &[]))
+        })
+    });
+    // The forward simulator's pattern: 2.5 cm steps along a gentle curve, each settle seeded
+    // by the previous configuration (the path wraps around after 200 steps).
+    let path: Vec<PlanarPose> = {
+        let mut pose = PlanarPose {
+            x: -1.2,
+            y: -0.9,
+            yaw: 0.6,
+        };
+        (0..200)
+            .map(|_| {
+                pose.x += 0.025 * pose.yaw.cos();
+                pose.y += 0.025 * pose.yaw.sin();
+                pose.yaw += 0.004;
+                pose
+            })
+            .collect()
+    };
+    let mut step = 0usize;
+    let mut previous = settler
+        .settle(terrain, path[0], None, &[])
+        .expect("settles");
+    c.bench_function(&format!("suspension/rocky7_disc_chain_2p5cm/{name}"), |b| {
+        b.iter(|| {
+            step = (step + 1) % path.len();
+            let seed = if step == 0 { None } else { Some(&previous) };
+            if let Ok(next) = settler.settle(terrain, black_box(path[step]), seed, &[]) {
+                previous = next;
+            }
+            black_box(previous.z)
         })
     });
     let mut vertical = Settler::new(

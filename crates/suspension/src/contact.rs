@@ -1,7 +1,7 @@
 //! Wheel-terrain contact models: where a wheel touches, its clearance, and the clearance's
 //! gradient with respect to the solver's unknowns.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use roughtraj_terrain::{Terrain, TerrainError, TerrainSample};
 
 /// How a wheel touches the terrain.
@@ -69,6 +69,9 @@ fn sample<T: Terrain + ?Sized>(
 /// Wraps an angle to (−π, π].
 pub(crate) fn wrap_angle(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        return a;
+    }
     let w = a.rem_euclid(TAU);
     if w > PI { w - TAU } else { w }
 }
@@ -89,53 +92,169 @@ pub(crate) fn vertical<T: Terrain + ?Sized>(
     })
 }
 
+/// Where a rim search starts: the previous contact's rim angle, the terrain normal found there
+/// (world frame, any positive scale) and the secant slope of the search's fixed-point residual.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RimStart {
+    /// Rim angle to start from, rad (used when `normal` is `None`).
+    pub angle: f64,
+    /// Upward terrain normal near the expected contact, world frame. When given, the search
+    /// starts at the rim point lowest with respect to that plane, in the wheel's current frame
+    /// (exact for a planar terrain, and it absorbs any rotation of the wheel since).
+    pub normal: Option<Vector3<f64>>,
+    /// Slope d(T(a) − a)/da of the previous search (0: unknown; any value outside the plausible
+    /// range is ignored).
+    pub slope: f64,
+}
+
+impl RimStart {
+    /// Start at the wheel frame's lowest point with no other knowledge.
+    pub const LOWEST: RimStart = RimStart {
+        angle: 0.0,
+        normal: None,
+        slope: 0.0,
+    };
+}
+
+/// Plausible range of the fixed-point residual's slope `T'(a) − 1`: the map contracts with rate
+/// `T' ≈ r·κ` (terrain curvature κ along the rim), so the slope lies near −1 on terrain that is
+/// smooth at the wheel's scale.
+const SLOPE_RANGE: std::ops::RangeInclusive<f64> = -10.0..=-0.1;
+
+/// `(sin(a + d), cos(a + d))` from `(sin a, cos a)`; small moves (the common case once the
+/// search is close) use a Taylor rotation exact to rounding for |d| ≤ 1e-3 rad.
+fn rotate(sin_a: f64, cos_a: f64, a: f64, d: f64) -> (f64, f64) {
+    if d.abs() <= 1e-3 {
+        let d2 = d * d;
+        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+        (sin_a * cd + cos_a * sd, cos_a * cd - sin_a * sd)
+    } else {
+        (a + d).sin_cos()
+    }
+}
+
 /// Disc contact: finds the rim angle minimising the vertical clearance of a wheel centred at
-/// `centre` (world) whose frame is `rotation` (world ← wheel), starting at `angle0`.
+/// `centre` (world) whose wheel plane is spanned by the world directions `forward` (wheel x) and
+/// `up` (wheel z), starting from `start`. Returns the contact and the last secant slope (0 when
+/// unknown).
 ///
-/// Each step samples the terrain at the current rim point and moves to the rim point lowest
-/// with respect to that point's tangent plane (`a = atan2(−n_x, n_z)` with n the unnormalised
-/// normal in the wheel frame); a secant on the fixed-point residual accelerates it. The search
-/// stops, at a sampled point, when the next move along the rim is at most `tolerance_m`.
+/// Each step samples the terrain at the current rim point `p(a) = c + r (sin a·forward −
+/// cos a·up)` and moves to the rim point lowest with respect to that point's tangent plane,
+/// `T(a) = atan2(−N·forward, N·up)` with `N = (−h_x, −h_y, 1)`; a secant on the fixed-point
+/// residual `F(a) = T(a) − a` (its slope carried over from the previous search until this one
+/// has two samples) turns the contraction into a superlinear one. When the next move along the
+/// rim is at most `tolerance_m` the search makes that move without sampling again: the contact
+/// is the rim point after the move and its clearance is measured to the last sampled tangent
+/// plane, `N·(p(a') − p(a)) + g(a)`. That is exact on a plane; on a surface of curvature κ it is
+/// off by about `κ·tolerance_m²/2` (and the contact point by far less than `tolerance_m`).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn disc<T: Terrain + ?Sized>(
     terrain: &T,
     centre: &Vector3<f64>,
-    rotation: &Matrix3<f64>,
+    forward: &Vector3<f64>,
+    up: &Vector3<f64>,
     radius_m: f64,
-    angle0: f64,
+    start: &RimStart,
     tolerance_m: f64,
     max_iterations: usize,
-) -> Result<Contact, ContactFailure> {
-    let mut a = if angle0.is_finite() {
-        wrap_angle(angle0)
+) -> Result<(Contact, f64), ContactFailure> {
+    // (sin T, cos T) of the rim point lowest with respect to the plane of normal n; None when
+    // the plane is vertical in the wheel plane.
+    let lowest_wrt = |n: &Vector3<f64>| {
+        let (x, z) = (-n.dot(forward), n.dot(up));
+        let norm = (x * x + z * z).sqrt();
+        (norm > 0.0 && norm.is_finite()).then(|| (x / norm, z / norm))
+    };
+    // The angle is tracked both as a number and as (sin a, cos a); moves update both without
+    // trigonometric calls in the common case.
+    let (mut a, mut sa, mut ca) = match start
+        .normal
+        .filter(|n| n.dot(up) > 0.0)
+        .and_then(|n| lowest_wrt(&n))
+    {
+        Some((s0, c0)) => (s0.atan2(c0), s0, c0),
+        None => {
+            let a0 = if start.angle.is_finite() {
+                wrap_angle(start.angle)
+            } else {
+                0.0
+            };
+            let (s0, c0) = a0.sin_cos();
+            (a0, s0, c0)
+        }
+    };
+    // 0 (outside the range) stands for "unknown".
+    let mut slope = if SLOPE_RANGE.contains(&start.slope) {
+        start.slope
     } else {
         0.0
     };
+    let rim = |sin_a: f64, cos_a: f64| centre + (forward * sin_a - up * cos_a) * radius_m;
     let mut previous: Option<(f64, f64)> = None;
     for _ in 0..max_iterations.max(1) {
-        let (sa, ca) = a.sin_cos();
-        let point = centre + rotation * Vector3::new(sa, 0.0, -ca) * radius_m;
+        let point = rim(sa, ca);
         let s = sample(terrain, point.x, point.y)?;
-        let n_wheel = rotation.transpose() * Vector3::new(-s.dz_dx, -s.dz_dy, 1.0);
-        let fixed_point_residual = wrap_angle((-n_wheel.x).atan2(n_wheel.z) - a);
-        if (fixed_point_residual * radius_m).abs() <= tolerance_m {
-            return Ok(Contact {
-                point,
-                sample: s,
-                residual: point.z - s.height,
-                angle: a,
-            });
-        }
-        // The fixed-point map a ↦ atan2(−n_x, n_z) contracts with rate ≈ r·curvature; the secant
-        // slope estimates (rate − 1) and is used while it is plausible.
-        let mut step = fixed_point_residual;
+        let n = Vector3::new(-s.dz_dx, -s.dz_dy, 1.0);
+        let Some((st, ct)) = lowest_wrt(&n) else {
+            return Err(ContactFailure::Search);
+        };
+        // F = T − a wrapped to (−π, π], from the two directions.
+        let fixed_point_residual = angle_between(st * ca - ct * sa, ct * ca + st * sa);
         if let Some((a_prev, f_prev)) = previous {
-            let slope = (fixed_point_residual - f_prev) / (a - a_prev);
-            if slope.is_finite() && (-10.0..=-0.1).contains(&slope) {
-                step = -fixed_point_residual / slope;
+            let secant = (fixed_point_residual - f_prev) / (a - a_prev);
+            if SLOPE_RANGE.contains(&secant) {
+                slope = secant;
             }
         }
+        let step = if slope == 0.0 {
+            fixed_point_residual
+        } else {
+            -fixed_point_residual / slope
+        };
+        if (step * radius_m).abs() <= tolerance_m
+            || (fixed_point_residual * radius_m).abs() <= tolerance_m
+        {
+            let (s_end, c_end) = if slope == 0.0 {
+                (st, ct)
+            } else {
+                rotate(sa, ca, a, step)
+            };
+            let end = rim(s_end, c_end);
+            let residual = n.dot(&(end - point)) + (point.z - s.height);
+            return Ok((
+                Contact {
+                    point: end,
+                    sample: s,
+                    residual,
+                    angle: wrap_angle(a + step),
+                },
+                slope,
+            ));
+        }
         previous = Some((a, fixed_point_residual));
+        (sa, ca) = if slope == 0.0 {
+            (st, ct)
+        } else {
+            rotate(sa, ca, a, step)
+        };
         a = wrap_angle(a + step);
     }
     Err(ContactFailure::Search)
+}
+
+/// `atan2(y, x)` in (−π, π]; a Taylor series (exact to rounding) for the small angles the rim
+/// search mostly meets.
+fn angle_between(y: f64, x: f64) -> f64 {
+    if x > 0.0 && y.abs() <= 0.1 * x {
+        let t = y / x;
+        let t2 = t * t;
+        // atan t = t − t³/3 + t⁵/5 − …; the first omitted term is below 1e-16·|t| for |t| ≤ 0.1.
+        t * (1.0
+            - t2 * (1.0 / 3.0
+                - t2 * (1.0 / 5.0
+                    - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 * (1.0 / 11.0 - t2 / 13.0))))))
+    } else {
+        y.atan2(x)
+    }
 }

@@ -118,6 +118,9 @@ pub struct Configuration {
     joint_count: usize,
     contacts: [WheelContact; MAX_WHEELS],
     contact_angles: [f64; MAX_WHEELS],
+    /// Secant slopes of the rim searches (disc model; 0 when unknown): the next settle's
+    /// searches start with them.
+    contact_slopes: [f64; MAX_WHEELS],
     wheel_count: usize,
     contact_model: Option<ContactModel>,
 }
@@ -159,6 +162,7 @@ impl Configuration {
             joint_count: joints.len(),
             contacts: [WheelContact::NONE; MAX_WHEELS],
             contact_angles: [0.0; MAX_WHEELS],
+            contact_slopes: [0.0; MAX_WHEELS],
             wheel_count: 0,
             contact_model: None,
         })

@@ -137,11 +137,10 @@ impl Suspension for RigidChassis {
             .zip(steering_rad)
             .take(self.count)
         {
-            let mut f = WheelFrame::ZERO;
-            f.centre_m = *centre;
-            f.rotation = rot_z(*steer);
-            f.radius_m = *radius;
-            *frame = f;
+            frame.centre_m = *centre;
+            frame.rotation = rot_z(*steer);
+            frame.radius_m = *radius;
+            // No coordinates: every derivative entry is ignored (left as it is).
         }
     }
 }

@@ -176,24 +176,36 @@ fn side_frames(
     for (i, (frame, centre)) in out.iter_mut().zip(centres).enumerate() {
         let link = if i == 0 { rocker } else { bogie_rot };
         let steer = steering_rad.get(i).copied().unwrap_or(0.0);
-        let mut f = WheelFrame::ZERO;
-        f.centre_m = centre;
-        f.rotation = link * rot_z(steer);
-        f.radius_m = radius_m;
+        // Written in place, field by field: the frames are reused between calls, and only the
+        // first three derivative entries (ρ, β_left, β_right) can be non-zero.
+        frame.centre_m = centre;
+        frame.rotation = if steer == 0.0 {
+            link
+        } else {
+            link * rot_z(steer)
+        };
+        frame.radius_m = radius_m;
         // coordinate 0: ρ, rotating the whole side about the rocker pivot's +y axis.
-        f.d_rotation[0] = y * rho_sign;
-        f.d_centre[0] = (y * rho_sign).cross(&(centre - pivot));
+        let rho_axis = y * rho_sign;
+        let mut d_rotation = [Vector3::zeros(); 3];
+        let mut d_centre = [Vector3::zeros(); 3];
+        d_rotation[0] = rho_axis;
+        d_centre[0] = rho_axis.cross(&(centre - pivot));
         if i > 0 {
             // the side's bogie coordinate rotates the bogie about its pivot's +y axis.
-            if let (Some(dw), Some(dc)) = (
-                f.d_rotation.get_mut(beta_index),
-                f.d_centre.get_mut(beta_index),
-            ) {
+            if let (Some(dw), Some(dc)) =
+                (d_rotation.get_mut(beta_index), d_centre.get_mut(beta_index))
+            {
                 *dw = y;
                 *dc = y.cross(&(centre - bogie_pivot));
             }
         }
-        *frame = f;
+        for (d, v) in frame.d_rotation.iter_mut().zip(d_rotation) {
+            *d = v;
+        }
+        for (d, v) in frame.d_centre.iter_mut().zip(d_centre) {
+            *d = v;
+        }
     }
 }
 

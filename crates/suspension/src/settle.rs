@@ -6,7 +6,7 @@ use roughtraj_newton::{
 };
 use roughtraj_terrain::Terrain;
 
-use crate::contact::{self, Contact, ContactFailure, ContactModel, wrap_angle};
+use crate::contact::{self, Contact, ContactFailure, ContactModel, RimStart, wrap_angle};
 use crate::error::{SettleError, StopReason};
 use crate::suspension::{Suspension, WheelFrame, rot_x, rot_y, rot_z};
 use crate::{Configuration, MAX_JOINTS, MAX_WHEELS, PlanarPose, WheelContact};
@@ -21,8 +21,10 @@ pub struct SettleOptions {
     pub tolerance_m: f64,
     /// Newton iterations allowed. Default 30.
     pub max_iterations: usize,
-    /// Disc model: the rim search stops when its next move along the rim is at most this, m.
-    /// Default 1e-10.
+    /// Disc model: the rim search stops when its next move along the rim is at most this, m,
+    /// and makes that last move on the terrain's last sampled tangent plane (exact on a plane;
+    /// on a surface of curvature κ the clearance is off by about `κ·contact_tolerance_m²/2`,
+    /// 5e-13 m at the default on a 1 m⁻¹ surface). Default 1e-6.
     pub contact_tolerance_m: f64,
     /// Disc model: rim search steps allowed per wheel and evaluation. Default 40.
     pub max_contact_iterations: usize,
@@ -37,7 +39,7 @@ impl Default for SettleOptions {
         Self {
             tolerance_m: 1e-6,
             max_iterations: 30,
-            contact_tolerance_m: 1e-10,
+            contact_tolerance_m: 1e-6,
             max_contact_iterations: 40,
             max_step_halvings: 12,
             check_joint_limits: true,
@@ -101,15 +103,6 @@ pub struct Evaluation {
     pub cols: usize,
 }
 
-impl Evaluation {
-    fn max_abs_residual(&self) -> f64 {
-        self.residuals_m
-            .iter()
-            .take(self.rows)
-            .fold(0.0, |m, r| m.max(r.abs()))
-    }
-}
-
 const EMPTY_EVALUATION: Evaluation = Evaluation {
     residuals_m: SVector::<f64, MAX_WHEELS>::from_array_storage(nalgebra::ArrayStorage(
         [[0.0; MAX_WHEELS]; 1],
@@ -131,6 +124,209 @@ struct EvalFailure {
     failure: ContactFailure,
 }
 
+/// One wheel's contact as found by the last evaluation, with what its Jacobian row needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WheelEval {
+    /// The contact (world frame).
+    contact: Contact,
+    /// World point rigidly attached to the wheel whose motion moves the contact: the wheel
+    /// centre (vertical model: the contact stays a radius straight below it) or the contact
+    /// point itself (disc model; the rim angle's own variation does not change the minimum
+    /// clearance to first order).
+    moving_point: Vector3<f64>,
+    /// Wheel centre, world frame, m.
+    centre: Vector3<f64>,
+}
+
+impl WheelEval {
+    const NONE: WheelEval = WheelEval {
+        contact: Contact {
+            point: Vector3::new(0.0, 0.0, 0.0),
+            sample: roughtraj_terrain::TerrainSample {
+                height: 0.0,
+                dz_dx: 0.0,
+                dz_dy: 0.0,
+            },
+            residual: 0.0,
+            angle: 0.0,
+        },
+        moving_point: Vector3::new(0.0, 0.0, 0.0),
+        centre: Vector3::new(0.0, 0.0, 0.0),
+    };
+}
+
+/// Scratch kept between evaluations and settles: the wheel frames (written in place by the
+/// suspension), each wheel's contact, the rim searches' warm starts and the body rotation of
+/// the last evaluation. Nothing in it is zeroed or copied per evaluation.
+#[derive(Debug, Clone)]
+struct Workspace {
+    frames: [WheelFrame; MAX_WHEELS],
+    wheels: [WheelEval; MAX_WHEELS],
+    rim: [RimStart; MAX_WHEELS],
+    slopes: [f64; MAX_WHEELS],
+    /// Body-to-world rotation R at the last evaluated state.
+    rotation: Matrix3<f64>,
+    /// ∂(R s)/∂roll = roll_axis × (R s), world frame.
+    roll_axis: Vector3<f64>,
+    /// ∂(R s)/∂pitch = pitch_axis × (R s), world frame.
+    pitch_axis: Vector3<f64>,
+    /// Reference point, world frame, m.
+    origin: Vector3<f64>,
+    rows: usize,
+    coords: usize,
+}
+
+impl Workspace {
+    fn new() -> Self {
+        Self {
+            frames: [WheelFrame::ZERO; MAX_WHEELS],
+            wheels: [WheelEval::NONE; MAX_WHEELS],
+            rim: [RimStart::LOWEST; MAX_WHEELS],
+            slopes: [0.0; MAX_WHEELS],
+            rotation: Matrix3::identity(),
+            roll_axis: Vector3::x(),
+            pitch_axis: Vector3::y(),
+            origin: Vector3::zeros(),
+            rows: 0,
+            coords: 0,
+        }
+    }
+
+    /// Contacts and residuals at `state` (the Jacobian is formed on demand by
+    /// [`jacobian_row`](Self::jacobian_row)); the rim searches start from, and update, `rim`.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        &mut self,
+        suspension: &dyn Suspension,
+        terrain: &dyn Terrain,
+        model: ContactModel,
+        o: &SettleOptions,
+        pose: &PlanarPose,
+        state: &SuspensionState,
+        steering: &[f64; MAX_WHEELS],
+    ) -> Result<(), EvalFailure> {
+        suspension.wheel_frames(&state.coordinates, steering, &mut self.frames);
+        let (rz, ry, rx) = (rot_z(pose.yaw), rot_y(state.pitch), rot_x(state.roll));
+        let rzy = rz * ry;
+        let r = rzy * rx;
+        self.rotation = r;
+        self.roll_axis = rzy.column(0).into_owned();
+        self.pitch_axis = rz.column(1).into_owned();
+        self.origin = Vector3::new(pose.x, pose.y, state.z);
+        self.rows = suspension.wheel_count().min(MAX_WHEELS);
+        self.coords = suspension.coordinate_count().min(MAX_JOINTS);
+        for (i, ((frame, wheel), (rim, slope))) in self
+            .frames
+            .iter()
+            .zip(self.wheels.iter_mut())
+            .zip(self.rim.iter_mut().zip(self.slopes.iter_mut()))
+            .enumerate()
+            .take(self.rows)
+        {
+            let centre = self.origin + r * frame.centre_m;
+            let found = match model {
+                ContactModel::Vertical => {
+                    contact::vertical(terrain, &centre, frame.radius_m).map(|c| (c, 0.0))
+                }
+                ContactModel::Disc => {
+                    let w = r * frame.rotation;
+                    contact::disc(
+                        terrain,
+                        &centre,
+                        &w.column(0).into_owned(),
+                        &w.column(2).into_owned(),
+                        frame.radius_m,
+                        rim,
+                        o.contact_tolerance_m,
+                        o.max_contact_iterations,
+                    )
+                }
+            };
+            let (c, found_slope) = found.map_err(|failure| EvalFailure { wheel: i, failure })?;
+            *rim = RimStart {
+                angle: c.angle,
+                normal: Some(Vector3::new(-c.sample.dz_dx, -c.sample.dz_dy, 1.0)),
+                slope: found_slope,
+            };
+            *slope = found_slope;
+            *wheel = WheelEval {
+                contact: c,
+                moving_point: match model {
+                    ContactModel::Vertical => centre,
+                    ContactModel::Disc => c.point,
+                },
+                centre,
+            };
+        }
+        Ok(())
+    }
+
+    /// Row `i` of the contact Jacobian at the last evaluated state:
+    /// `∂e_i/∂u_j = N_i · ∂q_i/∂u_j`, `N_i = (−h_x, −h_y, 1)`, for the wheel's moving point q_i.
+    fn jacobian_row(&self, i: usize) -> [f64; MAX_UNKNOWNS] {
+        let mut row = [0.0; MAX_UNKNOWNS];
+        let (Some(w), Some(frame)) = (self.wheels.get(i), self.frames.get(i)) else {
+            return row;
+        };
+        let s = &w.contact.sample;
+        let n = Vector3::new(-s.dz_dx, -s.dz_dy, 1.0);
+        let arm = w.moving_point - self.origin;
+        let offset = w.moving_point - w.centre;
+        row[0] = 1.0;
+        row[1] = n.dot(&self.roll_axis.cross(&arm));
+        row[2] = n.dot(&self.pitch_axis.cross(&arm));
+        for ((out, dc), dw) in row
+            .iter_mut()
+            .skip(3)
+            .zip(&frame.d_centre)
+            .zip(&frame.d_rotation)
+            .take(self.coords)
+        {
+            // World-frame ∂q/∂q_k = R·dc + (R·dω) × (q − c).
+            *out = n.dot(&(self.rotation * dc)) + n.dot(&(self.rotation * dw).cross(&offset));
+        }
+        row
+    }
+
+    fn max_abs_residual(&self) -> f64 {
+        self.wheels
+            .iter()
+            .take(self.rows)
+            .fold(0.0, |m, w| m.max(w.contact.residual.abs()))
+    }
+
+    /// The full [`Evaluation`] of the last evaluated state.
+    fn evaluation(&self) -> Evaluation {
+        let mut eval = EMPTY_EVALUATION;
+        eval.rows = self.rows;
+        eval.cols = 3 + self.coords;
+        for (i, w) in self.wheels.iter().enumerate().take(self.rows) {
+            let row = self.jacobian_row(i);
+            for (j, v) in row.iter().enumerate().take(eval.cols) {
+                eval.jacobian[(i, j)] = *v;
+            }
+            eval.residuals_m[i] = w.contact.residual;
+            if let (Some(contact), Some(angle)) =
+                (eval.contacts.get_mut(i), eval.contact_angles_rad.get_mut(i))
+            {
+                *contact = w.wheel_contact();
+                *angle = w.contact.angle;
+            }
+        }
+        eval
+    }
+}
+
+impl WheelEval {
+    fn wheel_contact(&self) -> WheelContact {
+        WheelContact {
+            point: self.contact.point,
+            normal: self.contact.sample.normal(),
+            residual: self.contact.residual,
+        }
+    }
+}
+
 /// Everything an evaluation needs besides the state (type-erased so that the Newton engine is
 /// instantiated once per system size, not once per terrain and suspension type).
 struct ContactProblem<'a> {
@@ -139,48 +335,44 @@ struct ContactProblem<'a> {
     contact: ContactModel,
     options: &'a SettleOptions,
     pose: PlanarPose,
-    steering: [f64; MAX_WHEELS],
-    /// Rim angles of the last successful evaluation (warm start of the next rim search).
-    angles: [f64; MAX_WHEELS],
-    /// The last successful evaluation (the engine asks for the Jacobian right after it).
-    last: Evaluation,
+    steering: &'a [f64; MAX_WHEELS],
+    work: &'a mut Workspace,
 }
 
 impl ContactProblem<'_> {
     fn state(&self, p: &[f64]) -> SuspensionState {
-        let mut s = SuspensionState {
-            z: 0.0,
-            roll: 0.0,
-            pitch: 0.0,
-            coordinates: [0.0; MAX_JOINTS],
-        };
-        let mut it = p.iter().copied();
-        s.z = it.next().unwrap_or(0.0);
-        s.roll = it.next().unwrap_or(0.0);
-        s.pitch = it.next().unwrap_or(0.0);
-        for (c, v) in s.coordinates.iter_mut().zip(it) {
-            *c = v;
-        }
-        s
+        state_from_params(p)
     }
 
     fn evaluate_state(&mut self, state: &SuspensionState) -> Result<(), EvalFailure> {
-        let mut eval = EMPTY_EVALUATION;
-        evaluate_into(
+        self.work.evaluate(
             self.suspension,
             self.terrain,
             self.contact,
             self.options,
             &self.pose,
             state,
-            &self.steering,
-            &self.angles,
-            &mut eval,
-        )?;
-        self.angles = eval.contact_angles_rad;
-        self.last = eval;
-        Ok(())
+            self.steering,
+        )
     }
+}
+
+/// The state of the solver's parameter vector (z, roll, pitch, coordinates…).
+fn state_from_params(p: &[f64]) -> SuspensionState {
+    let mut s = SuspensionState {
+        z: 0.0,
+        roll: 0.0,
+        pitch: 0.0,
+        coordinates: [0.0; MAX_JOINTS],
+    };
+    let mut it = p.iter().copied();
+    s.z = it.next().unwrap_or(0.0);
+    s.roll = it.next().unwrap_or(0.0);
+    s.pitch = it.next().unwrap_or(0.0);
+    for (c, v) in s.coordinates.iter_mut().zip(it) {
+        *c = v;
+    }
+    s
 }
 
 impl Problem for ContactProblem<'_> {
@@ -197,17 +389,20 @@ impl Problem for ContactProblem<'_> {
     fn residuals(&mut self, p: &[f64], r: &mut [f64]) -> Result<(), EvalFailure> {
         let state = self.state(p);
         self.evaluate_state(&state)?;
-        for (r, e) in r.iter_mut().zip(self.last.residuals_m.iter()) {
-            *r = *e;
+        for (r, w) in r.iter_mut().zip(self.work.wheels.iter()) {
+            *r = w.contact.residual;
         }
         Ok(())
     }
 
     fn jacobian(&mut self, _p: &[f64], mut jacobian: JacobianMut<'_>) -> Result<bool, EvalFailure> {
-        // The engine calls this right after a successful `residuals` at the same point.
-        for i in 0..jacobian.nrows().min(MAX_WHEELS) {
-            for j in 0..jacobian.ncols().min(MAX_UNKNOWNS) {
-                jacobian.set(i, j, self.last.jacobian[(i, j)]);
+        // The engine calls this right after a successful `residuals` at the same point, whose
+        // contacts and frames are still in the workspace.
+        let cols = jacobian.ncols().min(MAX_UNKNOWNS);
+        for i in 0..jacobian.nrows().min(self.work.rows) {
+            let row = self.work.jacobian_row(i);
+            for (j, v) in row.iter().enumerate().take(cols) {
+                jacobian.set(i, j, *v);
             }
         }
         Ok(true)
@@ -298,6 +493,7 @@ pub struct Settler<S: Suspension> {
     options: SettleOptions,
     engine: Option<Engine>,
     last_evaluations: usize,
+    work: Workspace,
 }
 
 impl<S: Suspension + Clone> Clone for Settler<S> {
@@ -316,6 +512,7 @@ impl<S: Suspension> Settler<S> {
             options,
             engine: None,
             last_evaluations: 0,
+            work: Workspace::new(),
         };
         s.rebuild();
         s
@@ -381,10 +578,9 @@ impl<S: Suspension> Settler<S> {
             });
         }
         let steering = self.steering(steering_rad)?;
-        let mut eval = EMPTY_EVALUATION;
-        let angles = [0.0; MAX_WHEELS];
+        let mut work = Workspace::new();
         let terrain: &dyn Terrain = &terrain;
-        evaluate_into(
+        work.evaluate(
             &self.suspension,
             terrain,
             self.contact,
@@ -392,11 +588,9 @@ impl<S: Suspension> Settler<S> {
             &pose,
             state,
             &steering,
-            &angles,
-            &mut eval,
         )
         .map_err(|f| self.failure(f))?;
-        Ok(eval)
+        Ok(work.evaluation())
     }
 
     /// Settles the vehicle at `pose` on `terrain`.
@@ -431,7 +625,6 @@ impl<S: Suspension> Settler<S> {
         );
         let terrain: &dyn Terrain = &terrain;
 
-        let mut angles = [0.0; MAX_WHEELS];
         let state = match seed {
             Some(seed) => {
                 if seed.joints().len() != self.suspension.joint_names().len() {
@@ -446,12 +639,34 @@ impl<S: Suspension> Settler<S> {
                         value: f64::NAN,
                     });
                 }
-                if seed.contacts().len() == rows && seed.contact_model == Some(self.contact) {
-                    angles = seed.contact_angles;
+                // Rim searches start from the seed's contacts: their angles, the terrain normals
+                // found there (seen in the wheels' new frames) and the searches' secant slopes.
+                let same_model =
+                    seed.contacts().len() == rows && seed.contact_model == Some(self.contact);
+                for (i, rim) in self.work.rim.iter_mut().enumerate() {
+                    *rim = match (same_model, seed.contacts.get(i)) {
+                        (true, Some(c)) => RimStart {
+                            angle: seed.contact_angles.get(i).copied().unwrap_or(0.0),
+                            normal: Some(c.normal),
+                            slope: seed.contact_slopes.get(i).copied().unwrap_or(0.0),
+                        },
+                        _ => RimStart::LOWEST,
+                    };
                 }
                 state
             }
-            None => self.cold_guess(terrain, &pose, &steering)?,
+            None => {
+                let (state, normals) = self.cold_guess(terrain, &pose, &steering)?;
+                // The terrain normal under each wheel centre predicts its contact's rim angle.
+                for (rim, n) in self.work.rim.iter_mut().zip(normals) {
+                    *rim = RimStart {
+                        angle: 0.0,
+                        normal: Some(n),
+                        slope: 0.0,
+                    };
+                }
+                state
+            }
         };
 
         let mut params = [0.0; MAX_UNKNOWNS];
@@ -461,16 +676,6 @@ impl<S: Suspension> Settler<S> {
         for (p, c) in params.iter_mut().skip(3).zip(state.coordinates) {
             *p = c;
         }
-        let mut problem = ContactProblem {
-            suspension: &self.suspension,
-            terrain,
-            contact: self.contact,
-            options: &self.options,
-            pose,
-            steering,
-            angles,
-            last: EMPTY_EVALUATION,
-        };
         let Some(engine) = self.engine.as_mut() else {
             return Err(SettleError::InvalidOptions {
                 field: "tolerance_m",
@@ -478,7 +683,25 @@ impl<S: Suspension> Settler<S> {
                 hint: "the Newton solver rejected the options; give positive finite tolerances",
             });
         };
+        let mut problem = ContactProblem {
+            suspension: &self.suspension,
+            terrain,
+            contact: self.contact,
+            options: &self.options,
+            pose,
+            steering: &steering,
+            work: &mut self.work,
+        };
         let outcome = engine.solve(&mut problem, &mut params);
+        let final_state = state_from_params(params.get(..cols).unwrap_or(&[]));
+        let reevaluated = match &outcome {
+            // The engine returns the best iterate, which is the last evaluated point on
+            // convergence; otherwise evaluate it again to report its contacts.
+            Some(Ok(report)) if report.termination != Termination::Converged => {
+                Some(problem.evaluate_state(&final_state))
+            }
+            _ => None,
+        };
         let report = match outcome {
             Some(Ok(report)) => report,
             Some(Err(SolveError::InitialEvaluation(f))) => return Err(self.failure(f)),
@@ -495,16 +718,10 @@ impl<S: Suspension> Settler<S> {
                 });
             }
         };
-        self.last_evaluations = report.residual_evaluations;
-        let final_state = problem.state(&params[..cols]);
-        // The engine returns the best iterate, which is the last evaluated point on
-        // convergence; otherwise evaluate it again to report its contacts.
-        if report.termination != Termination::Converged {
-            problem
-                .evaluate_state(&final_state)
-                .map_err(|f| self.failure(f))?;
+        if let Some(Err(f)) = reevaluated {
+            return Err(self.failure(f));
         }
-        let eval = problem.last;
+        self.last_evaluations = report.residual_evaluations + usize::from(reevaluated.is_some());
         let least_squares_minimum = rows > cols
             && matches!(
                 report.termination,
@@ -521,7 +738,7 @@ impl<S: Suspension> Settler<S> {
                 Some(StopReason::NonFinite)
             }
         };
-        let configuration = self.configuration(&pose, &final_state, &eval, report.iterations);
+        let configuration = self.configuration(&pose, &final_state, report.iterations);
         match reason {
             None => self.check_limits(configuration),
             Some(reason) => Err(SettleError::NotConverged {
@@ -627,19 +844,21 @@ impl<S: Suspension> Settler<S> {
         terrain: &dyn Terrain,
         pose: &PlanarPose,
         steering: &[f64; MAX_WHEELS],
-    ) -> Result<SuspensionState, SettleError> {
+    ) -> Result<(SuspensionState, [Vector3<f64>; MAX_WHEELS]), SettleError> {
         let coordinates = [0.0; MAX_JOINTS];
         let mut frames = [WheelFrame::ZERO; MAX_WHEELS];
         self.suspension
             .wheel_frames(&coordinates, steering, &mut frames);
+        let mut normals = [Vector3::z(); MAX_WHEELS];
         let rz = rot_z(pose.yaw);
         let wheels = self.suspension.wheel_count();
         let mut heights = [0.0; MAX_WHEELS];
         let mut normal_matrix = Matrix3::zeros();
         let mut rhs = Vector3::zeros();
-        for (i, (f, h)) in frames
+        for (i, ((f, h), normal)) in frames
             .iter()
             .zip(heights.iter_mut())
+            .zip(normals.iter_mut())
             .enumerate()
             .take(wheels)
         {
@@ -657,6 +876,9 @@ impl<S: Suspension> Settler<S> {
                 });
             }
             *h = s.height;
+            if s.dz_dx.is_finite() && s.dz_dy.is_finite() {
+                *normal = Vector3::new(-s.dz_dx, -s.dz_dy, 1.0);
+            }
             let row = Vector3::new(1.0, c.x, c.y);
             normal_matrix += row * row.transpose();
             rhs += row * s.height;
@@ -677,24 +899,39 @@ impl<S: Suspension> Settler<S> {
         for (f, h) in frames.iter().zip(heights).take(wheels) {
             z_sum += h + f.radius_m - (r * f.centre_m).z;
         }
-        Ok(SuspensionState {
-            z: z_sum / wheels.max(1) as f64,
-            roll,
-            pitch,
-            coordinates,
-        })
+        Ok((
+            SuspensionState {
+                z: z_sum / wheels.max(1) as f64,
+                roll,
+                pitch,
+                coordinates,
+            },
+            normals,
+        ))
     }
 
+    /// The configuration at `state`, whose contacts are the workspace's last evaluation.
     fn configuration(
         &self,
         pose: &PlanarPose,
         state: &SuspensionState,
-        eval: &Evaluation,
         iterations: usize,
     ) -> Configuration {
         let mut joints = self.suspension.joints_from_coordinates(&state.coordinates);
         for j in joints.iter_mut() {
             *j = wrap_angle(*j);
+        }
+        let w = &self.work;
+        let mut contacts = [WheelContact::NONE; MAX_WHEELS];
+        let mut angles = [0.0; MAX_WHEELS];
+        for ((c, a), e) in contacts
+            .iter_mut()
+            .zip(angles.iter_mut())
+            .zip(&w.wheels)
+            .take(w.rows)
+        {
+            *c = e.wheel_contact();
+            *a = e.contact.angle;
         }
         Configuration {
             pose: *pose,
@@ -702,12 +939,13 @@ impl<S: Suspension> Settler<S> {
             roll: wrap_angle(state.roll),
             pitch: wrap_angle(state.pitch),
             iterations,
-            max_residual: eval.max_abs_residual(),
+            max_residual: w.max_abs_residual(),
             joints,
             joint_count: self.suspension.joint_names().len().min(MAX_JOINTS),
-            contacts: eval.contacts,
-            contact_angles: eval.contact_angles_rad,
-            wheel_count: eval.rows.min(MAX_WHEELS),
+            contacts,
+            contact_angles: angles,
+            contact_slopes: w.slopes,
+            wheel_count: w.rows,
             contact_model: Some(self.contact),
         }
     }
@@ -744,77 +982,6 @@ fn check_pose(pose: &PlanarPose) -> Result<(), SettleError> {
     ] {
         if !value.is_finite() {
             return Err(SettleError::NonFinite { what, value });
-        }
-    }
-    Ok(())
-}
-
-/// Residuals, Jacobian and contacts at `state`; `angles` warm-starts the rim searches.
-#[allow(clippy::too_many_arguments)]
-fn evaluate_into(
-    suspension: &dyn Suspension,
-    terrain: &dyn Terrain,
-    model: ContactModel,
-    o: &SettleOptions,
-    pose: &PlanarPose,
-    state: &SuspensionState,
-    steering: &[f64; MAX_WHEELS],
-    angles: &[f64; MAX_WHEELS],
-    out: &mut Evaluation,
-) -> Result<(), EvalFailure> {
-    let mut frames = [WheelFrame::ZERO; MAX_WHEELS];
-    suspension.wheel_frames(&state.coordinates, steering, &mut frames);
-    let (rz, ry, rx) = (rot_z(pose.yaw), rot_y(state.pitch), rot_x(state.roll));
-    let rzy = rz * ry;
-    let r = rzy * rx;
-    // ∂(R s)/∂roll = (Rz Ry e_x) × (R s);  ∂(R s)/∂pitch = (Rz e_y) × (R s).
-    let roll_axis = rzy.column(0).into_owned();
-    let pitch_axis = rz.column(1).into_owned();
-    let origin = Vector3::new(pose.x, pose.y, state.z);
-    let wheels = suspension.wheel_count().min(MAX_WHEELS);
-    let coords = suspension.coordinate_count().min(MAX_JOINTS);
-    out.rows = wheels;
-    out.cols = 3 + coords;
-    for (i, frame) in frames.iter().enumerate().take(wheels) {
-        let centre = origin + r * frame.centre_m;
-        let found = match model {
-            ContactModel::Vertical => contact::vertical(terrain, &centre, frame.radius_m),
-            ContactModel::Disc => contact::disc(
-                terrain,
-                &centre,
-                &(r * frame.rotation),
-                frame.radius_m,
-                angles.get(i).copied().unwrap_or(0.0),
-                o.contact_tolerance_m,
-                o.max_contact_iterations,
-            ),
-        };
-        let c: Contact = found.map_err(|failure| EvalFailure { wheel: i, failure })?;
-        // Body-frame point whose motion moves the contact: the centre (vertical model: the
-        // contact stays a radius straight below it) or the rim point (disc model; the rim
-        // angle's own variation does not change the minimum clearance to first order).
-        let body_point = match model {
-            ContactModel::Vertical => frame.centre_m,
-            ContactModel::Disc => frame.rim_point(c.angle),
-        };
-        let n = Vector3::new(-c.sample.dz_dx, -c.sample.dz_dy, 1.0);
-        let world_arm = r * body_point;
-        out.residuals_m[i] = c.residual;
-        out.jacobian[(i, 0)] = 1.0;
-        out.jacobian[(i, 1)] = n.dot(&roll_axis.cross(&world_arm));
-        out.jacobian[(i, 2)] = n.dot(&pitch_axis.cross(&world_arm));
-        for k in 0..coords {
-            out.jacobian[(i, 3 + k)] = n.dot(&(r * frame.point_derivative(&body_point, k)));
-        }
-        if let (Some(contact), Some(angle)) =
-            (out.contacts.get_mut(i), out.contact_angles_rad.get_mut(i))
-        {
-            *contact = WheelContact {
-                point: c.point,
-                normal: c.sample.normal(),
-                residual: c.residual,
-            };
-            *angle = c.angle;
         }
     }
     Ok(())

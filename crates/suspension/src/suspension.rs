@@ -40,7 +40,8 @@ impl JointLimit {
 /// `∂s/∂q_k = d_centre[k] + d_rotation[k] × (s − centre_m)` (see [`point_derivative`](Self::point_derivative)).
 /// `d_rotation[k]` is the body-frame angular displacement of the wheel frame per unit of
 /// coordinate `k`: `∂rotation/∂q_k = [d_rotation[k]]× · rotation`. Entries at `k ≥`
-/// [`Suspension::coordinate_count`] are zero.
+/// [`Suspension::coordinate_count`] are not used (the settler's frames start as
+/// [`WheelFrame::ZERO`] and are reused between calls, so they stay zero there).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WheelFrame {
     /// Wheel centre, body frame, metres.

@@ -8,3 +8,4 @@ mod jacobian;
 mod oracle;
 mod planes;
 mod random_terrain;
+mod warm_start;

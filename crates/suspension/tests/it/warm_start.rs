@@ -1,0 +1,207 @@
+//! Warm starts and the rim search's cost: terrain samples counted by a wrapper, exactness on
+//! planes, and accuracy against brute force with a loose rim tolerance.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use roughtraj_suspension::terrain::{Domain, Plane, Terrain, TerrainError, TerrainSample};
+use roughtraj_suspension::{
+    Configuration, ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler,
+};
+
+use crate::common::{Waves, brute_force_contact, rocky7_world_wheels};
+
+/// Counts every terrain sample taken through it.
+#[derive(Debug)]
+struct Counting<T> {
+    inner: T,
+    samples: AtomicUsize,
+}
+
+impl<T> Counting<T> {
+    fn new(inner: T) -> Self {
+        Self {
+            inner,
+            samples: AtomicUsize::new(0),
+        }
+    }
+    fn take(&self) -> usize {
+        self.samples.swap(0, Ordering::Relaxed)
+    }
+}
+
+impl<T: Terrain> Terrain for Counting<T> {
+    fn sample(&self, x: f64, y: f64) -> Result<TerrainSample, TerrainError> {
+        self.samples.fetch_add(1, Ordering::Relaxed);
+        self.inner.sample(x, y)
+    }
+    fn domain(&self) -> Domain {
+        self.inner.domain()
+    }
+}
+
+fn rocky7_disc() -> Settler<RockerBogie> {
+    Settler::new(
+        RockerBogie::rocky7(),
+        ContactModel::Disc,
+        SettleOptions::default(),
+    )
+}
+
+/// Poses every 2.5 cm along a gentle curve over the oracle terrain (the forward simulator's
+/// step).
+fn path() -> Vec<PlanarPose> {
+    let mut pose = PlanarPose {
+        x: -0.8,
+        y: -0.4,
+        yaw: 0.3,
+    };
+    (0..60)
+        .map(|_| {
+            pose.x += 0.025 * pose.yaw.cos();
+            pose.y += 0.025 * pose.yaw.sin();
+            pose.yaw += 0.01;
+            pose
+        })
+        .collect()
+}
+
+fn max_state_difference(a: &Configuration, b: &Configuration) -> f64 {
+    [a.z - b.z, a.roll - b.roll, a.pitch - b.pitch]
+        .into_iter()
+        .chain(a.joints().iter().zip(b.joints()).map(|(x, y)| x - y))
+        .fold(0.0_f64, |m, d| m.max(d.abs()))
+}
+
+#[test]
+fn warm_settles_along_a_path_take_one_newton_step_and_few_terrain_samples() {
+    let terrain = Counting::new(Waves::oracle());
+    let mut settler = rocky7_disc();
+    let mut cold = rocky7_disc();
+    let poses = path();
+    let mut previous = settler.settle(&terrain, poses[0], None, &[]).unwrap();
+    terrain.take();
+    let mut samples = 0;
+    for pose in &poses[1..] {
+        let c = settler
+            .settle(&terrain, *pose, Some(&previous), &[])
+            .unwrap();
+        let taken = terrain.take();
+        samples += taken;
+        assert!(
+            c.iterations <= 2,
+            "{} Newton steps at {pose:?}",
+            c.iterations
+        );
+        // At least one sample per wheel and evaluation; a warm settle is two evaluations.
+        assert!(taken >= 6 * settler.last_evaluations());
+        assert!(c.max_residual <= 1e-6);
+        // The warm start does not change the answer: a cold settle finds the same configuration
+        // (to what 1e-6 m residuals determine: the inverse Jacobian amplifies them ~10×).
+        let reference = cold.settle(&terrain, *pose, None, &[]).unwrap();
+        terrain.take();
+        let d = max_state_difference(&c, &reference);
+        assert!(
+            d < 1e-5,
+            "warm and cold settles differ by {d:e} at {pose:?}"
+        );
+        previous = c;
+    }
+    let mean = samples as f64 / (poses.len() - 1) as f64;
+    eprintln!("warm settle: {mean:.2} terrain samples on average");
+    // Two evaluations of six wheels, most rim searches done after one or two samples (the
+    // rim search before the warm-start and tangent-plane changes took 36).
+    assert!(mean <= 24.0, "{mean} terrain samples per warm settle");
+}
+
+#[test]
+fn on_a_plane_each_rim_search_takes_one_terrain_sample() {
+    // The rim search starts at the rim point lowest with respect to the last known tangent
+    // plane, which on a plane is the contact itself: one sample per wheel and evaluation.
+    let terrain = Counting::new(Plane {
+        height: 0.05,
+        slope_x: 0.12,
+        slope_y: -0.07,
+    });
+    let mut settler = rocky7_disc();
+    let mut previous = settler
+        .settle(
+            &terrain,
+            PlanarPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.7,
+            },
+            None,
+            &[],
+        )
+        .unwrap();
+    terrain.take();
+    for k in 1..10 {
+        let pose = PlanarPose {
+            x: 0.02 * k as f64,
+            y: -0.01 * k as f64,
+            yaw: 0.7 + 0.05 * k as f64,
+        };
+        let c = settler
+            .settle(&terrain, pose, Some(&previous), &[])
+            .unwrap();
+        assert_eq!(terrain.take(), 6 * settler.last_evaluations());
+        // The rim's lowest point with respect to the plane, in closed form: the clearance of
+        // the centre above the plane along the normal, minus the radius, scaled to vertical.
+        let n = nalgebra::Vector3::new(-0.12, 0.07, 1.0);
+        for w in c.contacts() {
+            let h = 0.05 + 0.12 * w.point.x - 0.07 * w.point.y;
+            assert!((w.point.z - h - w.residual).abs() < 1e-12);
+            assert!((w.normal - n.normalize()).norm() < 1e-12);
+        }
+        previous = c;
+    }
+}
+
+#[test]
+fn a_loose_rim_tolerance_stays_within_its_curvature_bound() {
+    // With the last rim move made on the sampled tangent plane, the clearance is off by about
+    // κ·tol²/2. The oracle terrain's curvature is below 1 m⁻¹ (second derivatives are bounded
+    // by 0.08·(1.3² + 0.9²) + 0.04·2.7² < 0.5 m⁻¹ in every direction).
+    let terrain = Waves::oracle();
+    for tolerance in [1e-6, 1e-5, 1e-4] {
+        let mut settler = Settler::new(
+            RockerBogie::rocky7(),
+            ContactModel::Disc,
+            SettleOptions {
+                contact_tolerance_m: tolerance,
+                ..SettleOptions::default()
+            },
+        );
+        for k in 0..8 {
+            let pose = PlanarPose {
+                x: -1.0 + 0.3 * k as f64,
+                y: 0.7 - 0.2 * k as f64,
+                yaw: -2.0 + 0.6 * k as f64,
+            };
+            let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+            let wheels = rocky7_world_wheels(
+                (pose.x, pose.y, pose.yaw),
+                c.z,
+                c.roll,
+                c.pitch,
+                c.joints(),
+                [0.0; 6],
+            );
+            for (w, contact) in wheels.iter().zip(c.contacts()) {
+                let (g, p) = brute_force_contact(&terrain, w);
+                let bound = 0.5 * 1.0 * tolerance * tolerance + 1e-11;
+                assert!(
+                    (contact.residual - g).abs() <= bound,
+                    "tol {tolerance:e}: clearance {} vs brute force {g} (bound {bound:e})",
+                    contact.residual
+                );
+                assert!(
+                    (contact.point - p).norm() <= tolerance + 1e-7,
+                    "tol {tolerance:e}: contact point off by {:e} m",
+                    (contact.point - p).norm()
+                );
+            }
+        }
+    }
+}
