@@ -1,0 +1,180 @@
+//! Command-line arguments (clap derive).
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Exit codes, shown at the end of every `--help`.
+pub const EXIT_CODES: &str = "\
+Exit codes:
+  0  success
+  1  bad input: unreadable or malformed file, missing/unknown field, invalid value,
+     start/goal/pose off the map, trajectory leaving the map, cannot write an output
+  2  usage error (unknown option, missing argument), from the argument parser
+  3  the plan did not converge (the best iterate's error is printed; outputs hold it)
+  4  settle: some poses could not be settled (the output is complete; see its `error` column)";
+
+/// roughtraj: trajectory generation for wheeled robots on rough terrain (Howard & Kelly).
+///
+/// Finds the controls (a cubic yaw-rate polynomial and a linear speed profile) whose predicted
+/// motion over the terrain — through the rover's terrain-following suspension — ends at the goal.
+/// Units: metres, seconds, radians. World frame: x, y horizontal, z up; body frame: x forward,
+/// y left; +pitch = nose down, +roll = left side up.
+#[derive(Debug, Parser)]
+#[command(name = "roughtraj", version, after_help = EXIT_CODES)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Solve a scenario file: 2D (flat-ground) seed, then the 3D solve on the real terrain.
+    #[command(after_help = PLAN_HELP)]
+    Plan(PlanArgs),
+    /// Batch suspension solve: altitude, attitude, joint angles and wheel contacts per pose.
+    #[command(after_help = SETTLE_HELP)]
+    Settle(SettleArgs),
+    /// Run the paper's crater example with built-in defaults and write its files and plot.
+    #[command(after_help = DEMO_HELP)]
+    Demo(DemoArgs),
+}
+
+const PLAN_HELP: &str = "\
+Example:
+  roughtraj plan examples/crater.toml --out traj.csv --plot traj.svg
+  roughtraj plan examples/crater.toml --json > report.json
+
+The scenario (TOML or JSON) has [terrain], [vehicle], [start], [goal] and [solver] sections; the
+goal is relative to the start (x ahead, y to the left, yaw change). See examples/*.toml.
+
+Trajectory CSV columns (one row per simulation step, header included):
+  t,x,y,z,roll,pitch,yaw,v_cmd,omega_cmd,v,omega, then the suspension joints by name
+  (Rocky 7: rocker_left,rocker_right,bogie_left,bogie_right), then each wheel's contact point
+  (lf_x,lf_y,lf_z,...,rr_z). A .json --out holds the same samples, the report and the solved
+  parameters.
+
+Exit codes:
+  0 converged, 1 bad input, 2 usage, 3 did not converge (outputs are written for the best
+  iterate and its terminal error is printed).";
+
+const SETTLE_HELP: &str = "\
+Example:
+  roughtraj settle --terrain examples/hills.asc --poses poses.csv --out settled.csv
+  roughtraj settle --terrain terrain.toml --poses poses.csv --contact vertical
+
+TERRAIN is a .toml/.json file holding one terrain spec at its top level (e.g. kind = \"sum\" and
+[[terms]] tables: what a scenario holds under [terrain]), or a grid file (.asc ESRI ASCII,
+.tif/.tiff GeoTIFF) interpolated with --interpolation.
+
+POSES.csv has a header with columns x,y,yaw (m, m, rad; other columns are ignored). The output
+has x,y,yaw,z,roll,pitch, the joints by name, each wheel's contact point (lf_x,...,rr_z),
+iterations, max_residual (largest |contact residual|, m) and error, one row per pose.
+
+Warm start: a pose within 0.25 m and 0.35 rad of the previous successfully settled pose starts
+from that pose's configuration (a path of poses settles faster); any other pose, and any pose
+whose warm start fails, is settled cold from the terrain under the wheels. A pose that cannot be
+settled gets its message in the `error` column (numbers left empty) and the batch goes on.
+
+Exit codes:
+  0 every pose settled, 1 bad input (terrain or poses file), 2 usage,
+  4 some poses could not be settled (the output is still complete).";
+
+const DEMO_HELP: &str = "\
+Example:
+  roughtraj demo
+  roughtraj demo crater --out-dir /tmp/demo
+
+Writes into the output directory: crater.toml (the scenario used; `roughtraj plan crater.toml`
+reproduces it), trajectory-2d.csv (the flat-ground (2D) solution driven on the crater),
+trajectory-3d.csv (the 3D solution), report.json, crater.svg and crater.png (the figure), and
+prints the summary.
+
+Exit codes:
+  0 ok, 1 cannot write the output directory, 2 usage, 3 did not converge.";
+
+/// Arguments of `roughtraj plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The scenario file (.toml or .json).
+    #[arg(value_name = "SCENARIO")]
+    pub scenario: PathBuf,
+    /// Write the trajectory: .csv (one row per step) or .json (samples + report + parameters).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Draw the figure: .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Print a JSON report on stdout instead of the human summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Vehicle presets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum VehicleArg {
+    /// JPL's Rocky 7 rocker-bogie rover.
+    Rocky7,
+}
+
+/// Contact models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ContactArg {
+    /// Each wheel a disc touching the terrain's tangent plane in its wheel plane.
+    Disc,
+    /// The contact a wheel radius straight below the wheel centre (the paper's simplest).
+    Vertical,
+}
+
+/// Grid interpolation for `--terrain *.asc|*.tif`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum InterpolationArg {
+    /// C¹ Keys cubic convolution (smooth gradients; the default).
+    Bicubic,
+    /// C⁰ bilinear.
+    Bilinear,
+}
+
+/// Arguments of `roughtraj settle`.
+#[derive(Debug, Args)]
+pub struct SettleArgs {
+    /// The terrain: a TerrainSpec file (.toml, .json) or a grid (.asc, .tif, .tiff).
+    #[arg(long, value_name = "TERRAIN")]
+    pub terrain: PathBuf,
+    /// The poses: CSV with columns x,y,yaw (m, m, rad).
+    #[arg(long, value_name = "POSES.csv")]
+    pub poses: PathBuf,
+    /// The vehicle.
+    #[arg(long, value_enum, default_value_t = VehicleArg::Rocky7)]
+    pub vehicle: VehicleArg,
+    /// The wheel-terrain contact model.
+    #[arg(long, value_enum, default_value_t = ContactArg::Disc)]
+    pub contact: ContactArg,
+    /// Interpolation of a grid terrain file (ignored for .toml/.json terrains).
+    #[arg(long, value_enum, default_value_t = InterpolationArg::Bicubic)]
+    pub interpolation: InterpolationArg,
+    /// Output CSV (default: standard output).
+    #[arg(long, value_name = "OUT.csv")]
+    pub out: Option<PathBuf>,
+}
+
+/// The built-in demos.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum DemoName {
+    /// The paper's §6.1 crater: start inside, goal (3.0, 5.0) m just over the lip.
+    #[default]
+    Crater,
+}
+
+/// Arguments of `roughtraj demo`.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Which demo.
+    #[arg(value_enum, default_value_t = DemoName::Crater)]
+    pub name: DemoName,
+    /// Directory for the demo's files (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "roughtraj-demo")]
+    pub out_dir: PathBuf,
+}

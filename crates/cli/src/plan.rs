@@ -1,0 +1,571 @@
+//! `roughtraj plan`: solve a scenario, report, write the trajectory and the figure.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use roughtraj::forward::{
+    Controls, IdentityActuation, SimOptions, Simulator, TerrainMode, Trajectory,
+};
+use roughtraj::inverse::{
+    Component, Constraints, InverseError, IterationSummary, Solution, Stage, TerminalError,
+    Tolerances,
+};
+use roughtraj::suspension::{PlanarPose, SettleError};
+use roughtraj::terrain::{Domain, Plane, Terrain};
+use roughtraj::{PlanError, Scenario, Vehicle};
+
+use crate::CliError;
+use crate::cli::PlanArgs;
+use crate::plot::{self, Figure};
+use crate::table::{self, JsonSamples};
+
+/// A finished solve (converged or not) with everything needed to report and plot it.
+#[derive(Debug)]
+pub struct PlanRun {
+    /// The scenario file (or a name for a built-in scenario).
+    pub source: PathBuf,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The solution, or the best iterate when the solve did not converge.
+    pub solution: Solution,
+    /// The generator's message when the solve did not converge.
+    pub failure: Option<String>,
+    /// Wall-clock time of the solve.
+    pub elapsed: Duration,
+    /// The terrain.
+    pub terrain: Arc<dyn Terrain>,
+    /// The vehicle.
+    pub vehicle: Vehicle,
+}
+
+impl PlanRun {
+    /// Whether the 3D solve converged.
+    pub fn converged(&self) -> bool {
+        self.failure.is_none()
+    }
+
+    /// The start pose (world frame).
+    pub fn start_pose(&self) -> PlanarPose {
+        let s = &self.scenario.start;
+        PlanarPose {
+            x: s.x,
+            y: s.y,
+            yaw: s.yaw,
+        }
+    }
+
+    /// The goal pose in the world frame (start ⊕ relative goal).
+    pub fn goal_pose(&self) -> PlanarPose {
+        self.scenario.goal.to_world(self.start_pose())
+    }
+
+    /// The flat-ground (2D) solution simulated on flat ground with ideal actuators: the path the
+    /// 2D planner *believes* it drives (it ends at the goal).
+    pub fn flat_prediction(&self) -> Option<Trajectory> {
+        let options = SimOptions {
+            terrain_mode: TerrainMode::Flat,
+            ..self.vehicle.simulation
+        };
+        let mut sim = Simulator::new(self.vehicle.settler(), IdentityActuation, options).ok()?;
+        sim.simulate_trajectory(
+            &Plane::FLAT,
+            &self.scenario.start.state(),
+            &self.solution.flat.controls,
+            None,
+        )
+        .ok()
+    }
+
+    /// The report of this run.
+    pub fn report(&self) -> PlanReport {
+        PlanReport::new(self)
+    }
+
+    /// The figure's data.
+    pub fn figure(&self) -> Figure<'_> {
+        let miss = self.solution.flat_miss.as_ref();
+        Figure {
+            title: format!(
+                "Rocky 7 on {}: 2D (flat-ground) solution vs 3D (rough-terrain) solution",
+                terrain_name(&self.scenario)
+            ),
+            terrain: self.terrain.as_ref(),
+            start: self.start_pose(),
+            goal: self.goal_pose(),
+            flat_prediction: self.flat_prediction(),
+            flat_on_terrain: miss.map(|m| &m.trajectory),
+            flat_miss: miss.map(|m| (m.distance_m, m.percent_of_arc)),
+            solution: &self.solution.trajectory,
+            converged: self.converged(),
+            flat_history: &self.solution.flat.history,
+            history: &self.solution.stage.history,
+            position_tolerance_m: self
+                .scenario
+                .solver
+                .tolerances
+                .x_m
+                .min(self.scenario.solver.tolerances.y_m),
+        }
+    }
+}
+
+fn terrain_name(scenario: &Scenario) -> &'static str {
+    use roughtraj::terrain::TerrainSpec as T;
+    match &scenario.terrain {
+        T::Plane { .. } => "a plane",
+        T::Wave { .. } | T::Bump { .. } => "rolling terrain",
+        T::Crater { .. } => "the crater",
+        T::Sum { terms } if terms.iter().all(|t| matches!(t, T::Wave { .. })) => "rolling hills",
+        T::Sum { .. } | T::Transformed { .. } => "rough terrain",
+        T::Grid { .. } => "a terrain map",
+    }
+}
+
+/// Solves `scenario` (read from `source`; grid paths relative to `base_dir`).
+///
+/// Checks that the start and the goal are on the map first. A non-converged solve is returned
+/// as a run with `failure` set (so its best iterate can still be written); other failures are
+/// errors.
+pub fn solve(scenario: Scenario, source: &Path, base_dir: &Path) -> Result<PlanRun, CliError> {
+    let invalid = |message: String| CliError::InvalidScenario {
+        path: source.to_path_buf(),
+        message,
+    };
+    if let Err(e) = scenario.vehicle.simulation.validate() {
+        return Err(invalid(format!("vehicle.simulation: {e}")));
+    }
+    let mut planner = scenario.planner(base_dir).map_err(|e| {
+        invalid(match e {
+            PlanError::Terrain(e) => e.to_string(),
+            PlanError::Actuation(e) => format!("vehicle.actuation: {e}"),
+            PlanError::Inverse(InverseError::InvalidOption { field, reason }) => {
+                format!("solver.{field}: {reason}")
+            }
+            PlanError::Inverse(e) => e.to_string(),
+        })
+    })?;
+    let start = scenario.start;
+    let start_pose = PlanarPose {
+        x: start.x,
+        y: start.y,
+        yaw: start.yaw,
+    };
+    let goal_pose = scenario.goal.to_world(start_pose);
+    for (field, pose) in [("start", start_pose), ("goal", goal_pose)] {
+        check_on_map(&mut planner, pose).map_err(|message| CliError::OffMap {
+            path: source.to_path_buf(),
+            field,
+            message,
+        })?;
+    }
+    let started = Instant::now();
+    let result = planner.plan(&scenario.start, &scenario.goal);
+    let elapsed = started.elapsed();
+    let (solution, failure) = match result {
+        Ok(s) => (s, None),
+        Err(e @ InverseError::NotConverged { .. }) => {
+            let message = e.to_string();
+            match e {
+                InverseError::NotConverged { best, .. } => (*best, Some(message)),
+                _ => {
+                    return Err(CliError::PlanFailed {
+                        path: source.to_path_buf(),
+                        message,
+                    });
+                }
+            }
+        }
+        Err(e) => {
+            let message = match e {
+                InverseError::NonFinite { field } => {
+                    format!("`{field}` is not a finite number; give a finite value")
+                }
+                e => e.to_string(),
+            };
+            return Err(CliError::PlanFailed {
+                path: source.to_path_buf(),
+                message,
+            });
+        }
+    };
+    Ok(PlanRun {
+        source: source.to_path_buf(),
+        terrain: planner.terrain().clone(),
+        vehicle: planner.vehicle().clone(),
+        scenario,
+        solution,
+        failure,
+        elapsed,
+    })
+}
+
+/// Err(message) when the rover cannot stand at `pose` because the pose or a wheel is off the
+/// map. Non-finite poses are left to the generator (which names the field).
+fn check_on_map(planner: &mut roughtraj::Planner, pose: PlanarPose) -> Result<(), String> {
+    if !(pose.x.is_finite() && pose.y.is_finite() && pose.yaw.is_finite()) {
+        return Ok(());
+    }
+    let domain = planner.terrain().domain();
+    if !domain.contains(pose.x, pose.y) {
+        return Err(format!(
+            "({:.3}, {:.3}) m (world frame) is outside the terrain, which covers {}; move it or extend the map",
+            pose.x,
+            pose.y,
+            describe_domain(&domain)
+        ));
+    }
+    match planner.settle(pose) {
+        Err(SettleError::OffTerrain { wheel, source }) => Err(format!(
+            "with the rover at ({:.3}, {:.3}) m, yaw {:.3} rad (world frame), wheel {wheel} is off the terrain ({source}); move it inward or extend the map",
+            pose.x, pose.y, pose.yaw
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// `x ∈ [a, b] m, y ∈ [c, d] m` or `the whole plane`.
+pub fn describe_domain(domain: &Domain) -> String {
+    match domain {
+        Domain::Unbounded => "the whole plane".to_string(),
+        Domain::Rect {
+            x_min,
+            x_max,
+            y_min,
+            y_max,
+        } => {
+            format!("x ∈ [{x_min}, {x_max}] m, y ∈ [{y_min}, {y_max}] m")
+        }
+    }
+}
+
+/// Terminal error per component, with its tolerance and whether it is constrained.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ComponentError {
+    /// Achieved − goal, in the start's frame (m, rad, rad/s or m/s).
+    pub error: f64,
+    /// Tolerance (same unit).
+    pub tolerance: f64,
+    /// Whether the solver constrains this component.
+    pub constrained: bool,
+    /// The unit.
+    pub unit: &'static str,
+}
+
+fn component_errors(
+    error: &TerminalError,
+    constraints: &Constraints,
+    tolerances: &Tolerances,
+) -> BTreeMap<&'static str, ComponentError> {
+    Component::ALL
+        .iter()
+        .map(|c| {
+            (
+                c.name(),
+                ComponentError {
+                    error: error.of(*c),
+                    tolerance: tolerances.of(*c),
+                    constrained: constraints.contains(*c),
+                    unit: c.unit(),
+                },
+            )
+        })
+        .collect()
+}
+
+/// One Newton solve in the report.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StageReport {
+    /// Why the solver stopped (`Converged`, `IterationLimit`, …).
+    pub termination: String,
+    /// Accepted Newton iterations.
+    pub iterations: usize,
+    /// Forward simulations run.
+    pub simulations: usize,
+    /// Per-iteration summaries, the initial point first.
+    pub history: Vec<IterationSummary>,
+}
+
+impl StageReport {
+    fn new(stage: &Stage) -> Self {
+        Self {
+            termination: format!("{:?}", stage.termination),
+            iterations: stage.iterations,
+            simulations: stage.simulations,
+            history: stage.history.clone(),
+        }
+    }
+}
+
+/// Where the 2D solution ends when driven on the real terrain.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FlatMissReport {
+    /// Position miss, m.
+    pub distance_m: f64,
+    /// Position miss as a percentage of that motion's arc length.
+    pub percent_of_arc: f64,
+    /// Arc length of that motion, m.
+    pub arc_length_m: f64,
+    /// Its terminal error per component (start frame).
+    pub error: TerminalError,
+}
+
+/// A pose in the report (world frame; z m when known).
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct PoseReport {
+    /// x, m.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// Yaw, rad.
+    pub yaw: f64,
+}
+
+impl From<PlanarPose> for PoseReport {
+    fn from(p: PlanarPose) -> Self {
+        Self {
+            x: p.x,
+            y: p.y,
+            yaw: p.yaw,
+        }
+    }
+}
+
+/// The report of a plan: what `--json` prints and what a `.json` trajectory file holds.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PlanReport {
+    /// The scenario file.
+    pub scenario: String,
+    /// Whether every constrained terminal component is within tolerance.
+    pub converged: bool,
+    /// The generator's message when it did not converge.
+    pub failure: Option<String>,
+    /// The 3D solve.
+    pub solve: StageReport,
+    /// The flat (2D) solve that seeded it.
+    pub flat_solve: StageReport,
+    /// Final terminal error per component (`x`, `y`, `yaw`, `omega`, `v`).
+    pub terminal_error: BTreeMap<&'static str, ComponentError>,
+    /// Position miss √(Δx² + Δy²), m.
+    pub position_error_m: f64,
+    /// Arc length ∫|v| dt of the trajectory, m.
+    pub arc_length_m: f64,
+    /// Duration t_f, s.
+    pub duration_s: f64,
+    /// Number of samples (simulation steps + 1).
+    pub samples: usize,
+    /// The 2D solution driven on the real terrain (None if it could not be driven).
+    pub flat_miss: Option<FlatMissReport>,
+    /// Why the 2D solution could not be driven on the terrain, if it could not.
+    pub flat_miss_error: Option<String>,
+    /// Start pose (world).
+    pub start: PoseReport,
+    /// Goal pose (world).
+    pub goal: PoseReport,
+    /// The solved control parameters by name (a, b, c in rad/s², rad/s³, rad/s⁴; d in m/s²;
+    /// t_f in s), plus the fixed v0 (m/s) and omega0 (rad/s).
+    pub parameters: BTreeMap<String, f64>,
+    /// Wall-clock time of the solve, ms.
+    pub solve_time_ms: f64,
+}
+
+impl PlanReport {
+    /// The report of `run`.
+    pub fn new(run: &PlanRun) -> Self {
+        let s = &run.solution;
+        let o = &run.scenario.solver;
+        let controls = s.controls();
+        let mut parameters: BTreeMap<String, f64> = controls
+            .params()
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (controls.param_name(i), *v))
+            .collect();
+        parameters.insert("v0".to_string(), controls.v0());
+        parameters.insert("omega0".to_string(), controls.omega0());
+        Self {
+            scenario: run.source.display().to_string(),
+            converged: run.converged(),
+            failure: run.failure.clone(),
+            solve: StageReport::new(&s.stage),
+            flat_solve: StageReport::new(&s.flat),
+            terminal_error: component_errors(s.error(), &o.constraints, &o.tolerances),
+            position_error_m: s.error().distance(),
+            arc_length_m: s.trajectory.arc_length(),
+            duration_s: controls.duration(),
+            samples: s.trajectory.samples.len(),
+            flat_miss: s.flat_miss.as_ref().map(|m| FlatMissReport {
+                distance_m: m.distance_m,
+                percent_of_arc: m.percent_of_arc,
+                arc_length_m: m.trajectory.arc_length(),
+                error: m.error,
+            }),
+            flat_miss_error: s.flat_miss_error.clone(),
+            start: run.start_pose().into(),
+            goal: run.goal_pose().into(),
+            parameters,
+            solve_time_ms: run.elapsed.as_secs_f64() * 1e3,
+        }
+    }
+
+    /// The human summary (several lines).
+    pub fn summary(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
+        let status = if self.converged { "yes" } else { "NO" };
+        let _ = writeln!(out, "scenario      {}", self.scenario);
+        let _ = writeln!(
+            out,
+            "converged     {status} ({}) after {} iterations, {} simulations, {:.1} ms (2D seed: {} iterations)",
+            self.solve.termination,
+            self.solve.iterations,
+            self.solve.simulations,
+            self.solve_time_ms,
+            self.flat_solve.iterations
+        );
+        let errors: Vec<String> = Component::ALL
+            .iter()
+            .filter_map(|c| {
+                let e = self.terminal_error.get(c.name())?;
+                e.constrained.then(|| {
+                    format!(
+                        "{} {:+.2e} {} (tol {:.0e})",
+                        c.name(),
+                        e.error,
+                        e.unit,
+                        e.tolerance
+                    )
+                })
+            })
+            .collect();
+        let _ = writeln!(out, "terminal err  {}", errors.join(", "));
+        let _ = writeln!(out, "arc length    {:.3} m", self.arc_length_m);
+        let _ = writeln!(
+            out,
+            "duration      {:.3} s ({} samples)",
+            self.duration_s, self.samples
+        );
+        match (&self.flat_miss, &self.flat_miss_error) {
+            (Some(m), _) => {
+                let _ = writeln!(
+                    out,
+                    "2D solution   driven on this terrain it misses the goal by {:.3} m = {:.1}% of its {:.3} m arc (x {:+.3} m, y {:+.3} m, yaw {:+.3} rad)",
+                    m.distance_m,
+                    m.percent_of_arc,
+                    m.arc_length_m,
+                    m.error.x,
+                    m.error.y,
+                    m.error.yaw
+                );
+            }
+            (None, Some(e)) => {
+                let _ = writeln!(out, "2D solution   cannot be driven on this terrain: {e}");
+            }
+            (None, None) => {}
+        }
+        let params: Vec<String> = self
+            .parameters
+            .iter()
+            .filter(|(k, _)| !matches!(k.as_str(), "v0" | "omega0"))
+            .map(|(k, v)| format!("{k} = {v:.5} {}", parameter_unit(k)))
+            .collect();
+        let _ = writeln!(out, "controls      {}", params.join(", "));
+        out
+    }
+}
+
+fn parameter_unit(name: &str) -> &'static str {
+    match name {
+        "a" => "rad/s²",
+        "b" => "rad/s³",
+        "c" => "rad/s⁴",
+        "d" => "m/s²",
+        "t_f" => "s",
+        _ => "",
+    }
+}
+
+/// The trajectory JSON file: report, parameters and samples.
+#[derive(serde::Serialize)]
+struct TrajectoryJson<'a> {
+    report: &'a PlanReport,
+    columns: Vec<String>,
+    samples: JsonSamples<'a>,
+}
+
+/// Writes the trajectory of `run` to `path` (`.csv` or `.json`).
+pub fn write_trajectory(
+    trajectory: &Trajectory,
+    report: &PlanReport,
+    path: &Path,
+) -> Result<(), CliError> {
+    match extension(path).as_deref() {
+        Some("csv") => table::write_csv_file(trajectory, path),
+        Some("json") => {
+            let doc = TrajectoryJson {
+                report,
+                columns: table::trajectory_columns(
+                    &trajectory.joint_names,
+                    &trajectory.wheel_names,
+                ),
+                samples: JsonSamples(trajectory),
+            };
+            let file = std::fs::File::create(path).map_err(|e| CliError::output(path, e))?;
+            let mut w = std::io::BufWriter::new(file);
+            serde_json::to_writer_pretty(&mut w, &doc).map_err(|e| CliError::output(path, e))?;
+            std::io::Write::flush(&mut w).map_err(|e| CliError::output(path, e))
+        }
+        _ => Err(CliError::UnknownFormat {
+            path: path.to_path_buf(),
+            expected: ".csv or .json",
+        }),
+    }
+}
+
+/// Lower-cased extension of `path`.
+pub fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+}
+
+/// Runs `roughtraj plan`.
+pub fn run(args: &PlanArgs) -> Result<(), CliError> {
+    // Check output names before the solve, so a typo does not cost a solve.
+    if let Some(out) = &args.out
+        && !matches!(extension(out).as_deref(), Some("csv" | "json"))
+    {
+        return Err(CliError::UnknownFormat {
+            path: out.clone(),
+            expected: ".csv or .json",
+        });
+    }
+    if let Some(p) = &args.plot {
+        plot::check_extension(p)?;
+    }
+    let scenario = Scenario::from_path(&args.scenario)?;
+    let base = args.scenario.parent().unwrap_or(Path::new("."));
+    let run = solve(scenario, &args.scenario, base)?;
+    let report = run.report();
+    if args.json {
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| CliError::output(Path::new("<stdout>"), e))?;
+        println!("{text}");
+    } else {
+        print!("{}", report.summary());
+    }
+    if let Some(out) = &args.out {
+        write_trajectory(&run.solution.trajectory, &report, out)?;
+    }
+    if let Some(p) = &args.plot {
+        plot::draw(&run.figure(), p)?;
+    }
+    match &run.failure {
+        None => Ok(()),
+        Some(message) => Err(CliError::NotConverged {
+            path: args.scenario.clone(),
+            message: message.clone(),
+        }),
+    }
+}

@@ -1,0 +1,84 @@
+//! `roughtraj plan` on the example scenarios.
+
+use crate::common::{check_trajectory, outcome, run, tmpdir, workspace};
+
+fn plan_example(name: &str, out_ext: &str, plot_ext: &str) -> (std::path::PathBuf, String) {
+    let dir = tmpdir(&format!("plan-{name}-{out_ext}"));
+    let out = dir.join(format!("traj.{out_ext}"));
+    let plot = dir.join(format!("plot.{plot_ext}"));
+    let scenario = workspace().join("examples").join(format!("{name}.toml"));
+    let (code, stdout, stderr) = outcome(&run(&[
+        "plan",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+    ]));
+    assert_eq!(code, 0, "stderr: {stderr}");
+    assert!(stdout.contains("converged     yes"), "{stdout}");
+    let bytes = std::fs::read(&plot).unwrap();
+    match plot_ext {
+        "png" => assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n"),
+        _ => assert!(String::from_utf8_lossy(&bytes).starts_with("<svg")),
+    }
+    (out, stdout)
+}
+
+#[test]
+fn crater_example_ends_at_the_goal_with_every_wheel_on_the_crater() {
+    let (csv, stdout) = plan_example("crater", "csv", "svg");
+    check_trajectory(&csv, &workspace().join("examples/crater.toml"));
+    // The summary names the 2D miss in metres and percent of arc length.
+    assert!(stdout.contains("misses the goal by"), "{stdout}");
+}
+
+#[test]
+fn rolling_hills_example_ends_at_the_goal_with_every_wheel_on_the_hills() {
+    let (csv, _) = plan_example("rolling-hills", "csv", "png");
+    check_trajectory(&csv, &workspace().join("examples/rolling-hills.toml"));
+}
+
+#[test]
+fn grid_example_ends_at_the_goal_with_every_wheel_on_the_map() {
+    let (csv, _) = plan_example("grid", "csv", "svg");
+    check_trajectory(&csv, &workspace().join("examples/grid.toml"));
+}
+
+#[test]
+fn json_trajectory_holds_samples_report_and_parameters() {
+    let (json, _) = plan_example("rolling-hills", "json", "svg");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    assert_eq!(doc["report"]["converged"], true);
+    let params = doc["report"]["parameters"].as_object().unwrap();
+    for name in ["a", "b", "c", "t_f"] {
+        assert!(params[name].is_f64(), "parameter {name} missing");
+    }
+    let samples = doc["samples"].as_array().unwrap();
+    let last = samples.last().unwrap();
+    // t_f of the parameters is the time of the last sample.
+    assert!((last["t"].as_f64().unwrap() - params["t_f"].as_f64().unwrap()).abs() < 1e-9);
+    assert!(last["rr_z"].is_f64() && last["bogie_right"].is_f64());
+    assert_eq!(doc["columns"].as_array().unwrap().len(), 11 + 4 + 18);
+}
+
+#[test]
+fn json_report_of_the_crater_shows_the_papers_2d_miss() {
+    let scenario = workspace().join("examples/crater.toml");
+    let (code, stdout, stderr) = outcome(&run(&["plan", scenario.to_str().unwrap(), "--json"]));
+    assert_eq!(code, 0, "{stderr}");
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(report["converged"], true);
+    // The paper: 6.2% of the arc length (45.3 cm); the 3D solve converges in a few iterations.
+    let miss = &report["flat_miss"];
+    let pct = miss["percent_of_arc"].as_f64().unwrap();
+    assert!((4.0..9.0).contains(&pct), "2D miss {pct}%");
+    let ratio =
+        100.0 * miss["distance_m"].as_f64().unwrap() / miss["arc_length_m"].as_f64().unwrap();
+    assert!((ratio - pct).abs() < 1e-9);
+    assert!(report["solve"]["iterations"].as_u64().unwrap() <= 5);
+    let e = &report["terminal_error"];
+    assert!(e["x"]["error"].as_f64().unwrap().abs() <= 1e-3);
+    assert!(e["y"]["error"].as_f64().unwrap().abs() <= 1e-3);
+}
