@@ -60,12 +60,7 @@ pub fn check_extension(path: &Path) -> Result<(), CliError> {
 pub fn draw(figure: &Figure<'_>, path: &Path) -> Result<(), CliError> {
     check_extension(path)?;
     register_font().map_err(|e| CliError::output(path, e))?;
-    let fail = |e: String| {
-        CliError::output(
-            path,
-            format!("{e} (.svg output is the fallback)"),
-        )
-    };
+    let fail = |e: String| CliError::output(path, format!("{e} (.svg output is the fallback)"));
     if extension(path).as_deref() == Some("svg") {
         let root = SVGBackend::new(path, SIZE).into_drawing_area();
         draw_on(&root, figure).map_err(|e| CliError::output(path, e))?;
@@ -89,10 +84,13 @@ static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 fn register_font() -> Result<(), String> {
     static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
-        plotters::style::register_font(FONT, plotters::style::FontStyle::Normal, FONT_BYTES)
-            .is_ok()
+        plotters::style::register_font(FONT, plotters::style::FontStyle::Normal, FONT_BYTES).is_ok()
     });
-    if ok { Ok(()) } else { Err("the embedded font could not be loaded".to_string()) }
+    if ok {
+        Ok(())
+    } else {
+        Err("the embedded font could not be loaded".to_string())
+    }
 }
 const SOLUTION_3D: RGBColor = RGBColor(0, 82, 204);
 const DRIVEN_2D: RGBColor = RGBColor(214, 39, 40);
