@@ -16,7 +16,11 @@ fn bench_model(c: &mut Criterion, name: &str, mut model: Actuation) {
             k = k.wrapping_add(1);
             let omega = 0.5 * f64::from(k % 64) / 64.0;
             let command = BodyVelocity::new(0.5, omega);
-            black_box(model.step(black_box(0.01), black_box(command), attitude).unwrap())
+            black_box(
+                model
+                    .step(black_box(0.01), black_box(command), attitude)
+                    .unwrap(),
+            )
         });
     });
 }
@@ -26,11 +30,19 @@ fn actuation_step(c: &mut Criterion) {
     bench_model(c, "actuator/rocky7_step_default", default);
     let delayed_slope = Actuation::rocky7(&Rocky7Actuation {
         delay_s: 0.05,
-        slip: SlipSpec::Slope { k: 1.0, n: 2.0, c: 0.1 },
+        slip: SlipSpec::Slope {
+            k: 1.0,
+            n: 2.0,
+            c: 0.1,
+        },
         ..Default::default()
     })
     .unwrap();
-    bench_model(c, "actuator/rocky7_step_delay50ms_slope_slip", delayed_slope);
+    bench_model(
+        c,
+        "actuator/rocky7_step_delay50ms_slope_slip",
+        delayed_slope,
+    );
     bench_model(c, "actuator/rocky7_step_ideal", Actuation::rocky7_ideal());
 }
 

@@ -1,8 +1,52 @@
-//! Criterion benchmarks for roughtraj-forward (being written).
-#![allow(missing_docs)]
-use criterion::{Criterion, criterion_group, criterion_main};
+//! Criterion benchmarks for roughtraj-forward: a Rocky 7 forward simulation of about 7 m over
+//! the §6.1 crater (the converged 3D solution's controls), terminal-only, Euler and RK4, at
+//! distance steps of 2.5 cm and 2 cm. Throughput is reported in simulation steps.
+#![allow(clippy::expect_used, clippy::print_stderr)]
+use std::hint::black_box;
 
-fn placeholder(_c: &mut Criterion) {}
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use roughtraj_actuator::Actuation;
+use roughtraj_benches::setup::{CRATER_GOAL, crater, origin, rocky7_generator, rocky7_settler};
+use roughtraj_forward::{Integrator, SimOptions, Simulator};
 
-criterion_group!(benches, placeholder);
+fn forward_crater(c: &mut Criterion) {
+    let terrain = crater().expect("valid crater");
+    let start = origin(1.0);
+    let solution = rocky7_generator(Actuation::rocky7_ideal())
+        .expect("generator")
+        .generate(&terrain, &start, &CRATER_GOAL)
+        .expect("the crater solve converges");
+    let controls = *solution.controls();
+    let mut group = c.benchmark_group("forward/crater_7m");
+    for (name, integrator, ds) in [
+        ("euler_2.5cm", Integrator::Euler, 0.025),
+        ("euler_2cm", Integrator::Euler, 0.02),
+        ("rk4_2.5cm", Integrator::Rk4, 0.025),
+    ] {
+        let options = SimOptions {
+            integrator,
+            max_ds_m: ds,
+            ..SimOptions::default()
+        };
+        let mut sim =
+            Simulator::new(rocky7_settler(), Actuation::rocky7_ideal(), options).expect("sim");
+        let steps = sim.step_count(&controls).expect("steps");
+        let end = sim
+            .simulate_terminal(&terrain, &start, &controls, None)
+            .expect("simulates");
+        eprintln!(
+            "forward/crater_7m/{name}: {steps} steps, arc {:.3} m",
+            end.arc_length
+        );
+        group.throughput(Throughput::Elements(steps as u64));
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                black_box(sim.simulate_terminal(&terrain, &start, black_box(&controls), None))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, forward_crater);
 criterion_main!(benches);

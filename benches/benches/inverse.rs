@@ -1,8 +1,57 @@
-//! Criterion benchmarks for roughtraj-inverse (being written).
-#![allow(missing_docs)]
+//! Criterion benchmarks for roughtraj-inverse: a flat planar solve of a typical goal (8 m ahead,
+//! 3 m left, yaw 0.5 rad), and the full §6.1 crater generation (2D seed + 3D solve) with ideal
+//! actuators and with lag (0.1 s / 0.2 s) and 5% slip. Iteration counts are printed at set-up.
+#![allow(clippy::expect_used, clippy::print_stderr)]
+use std::hint::black_box;
+use std::time::Duration;
+
 use criterion::{Criterion, criterion_group, criterion_main};
+use roughtraj_benches::setup::{ActuatorVariant, CRATER_GOAL, crater, origin, rocky7_generator};
+use roughtraj_inverse::Goal;
 
-fn placeholder(_c: &mut Criterion) {}
+fn inverse(c: &mut Criterion) {
+    let start = origin(1.0);
+    let planar_goal = Goal {
+        x: 8.0,
+        y: 3.0,
+        yaw: 0.5,
+        v: 1.0,
+        omega: 0.0,
+    };
+    let mut generator =
+        rocky7_generator(ActuatorVariant::Ideal.actuation().expect("ideal")).expect("generator");
+    let stage = generator
+        .solve_flat(&start, &planar_goal)
+        .expect("flat solve");
+    eprintln!(
+        "inverse/flat_8m_3m: {} iterations, {} simulations",
+        stage.iterations, stage.simulations
+    );
+    c.bench_function("inverse/flat_8m_3m", |b| {
+        b.iter(|| black_box(generator.solve_flat(&start, black_box(&planar_goal))))
+    });
 
-criterion_group!(benches, placeholder);
+    let terrain = crater().expect("crater");
+    let mut group = c.benchmark_group("inverse/crater");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(4));
+    for variant in [ActuatorVariant::Ideal, ActuatorVariant::LagAndSlip] {
+        let mut generator =
+            rocky7_generator(variant.actuation().expect("actuation")).expect("generator");
+        let s = generator
+            .generate(&terrain, &start, &CRATER_GOAL)
+            .expect("converges");
+        eprintln!(
+            "inverse/crater/{variant:?}: flat {} iterations, 3D {} iterations, {} simulations",
+            s.flat.iterations, s.stage.iterations, s.stage.simulations
+        );
+        group.bench_function(format!("{variant:?}"), |b| {
+            b.iter(|| black_box(generator.generate(&terrain, &start, black_box(&CRATER_GOAL))))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, inverse);
 criterion_main!(benches);

@@ -26,7 +26,7 @@ fn poses() -> Vec<PlanarPose> {
         .map(|_| PlanarPose {
             x: next(-1.4, 1.4),
             y: next(-1.4, 1.4),
-            yaw: next(-3.14159, 3.14159),
+            yaw: next(-std::f64::consts::PI, std::f64::consts::PI),
         })
         .collect()
 }

@@ -1,0 +1,128 @@
+//! `cargo xtask experiment [--quick]`: runs the paper's experiments and writes `docs/results/`
+//! and `docs/results.md`. `experiment profile-crater [REPEATS]` runs only the §6.1 crater solve
+//! (ideal actuators), for profilers such as callgrind.
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use roughtraj_benches::run::{self, Config};
+use roughtraj_benches::setup::{ActuatorVariant, ExperimentError};
+
+fn parse<T: std::str::FromStr>(flag: &str, value: Option<String>) -> Result<T, ExperimentError> {
+    let v = value.ok_or_else(|| ExperimentError::Usage(format!("{flag} needs a value")))?;
+    v.parse()
+        .map_err(|_| ExperimentError::Usage(format!("{flag}: cannot parse `{v}`")))
+}
+
+fn main_inner() -> Result<(), ExperimentError> {
+    let mut args = std::env::args().skip(1);
+    let (mut quick, mut seed, mut trials, mut out, mut report) =
+        (false, 20_240_601_u64, None, None, None);
+    let mut levels: Option<Vec<f64>> = None;
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--quick" => quick = true,
+            "--seed" => seed = parse("--seed", args.next())?,
+            "--levels" => {
+                let v: String = parse("--levels", args.next())?;
+                let l: Result<Vec<f64>, _> = v.split(',').map(str::parse).collect();
+                levels = Some(l.map_err(|_| {
+                    ExperimentError::Usage(format!("--levels: cannot parse `{v}`"))
+                })?);
+            }
+            "--trials" => trials = Some(parse::<usize>("--trials", args.next())?),
+            "--out" => out = Some(PathBuf::from(parse::<String>("--out", args.next())?)),
+            "--report" => report = Some(PathBuf::from(parse::<String>("--report", args.next())?)),
+            "profile-crater" => {
+                let repeats = match args.next() {
+                    Some(r) => r.parse().map_err(|_| {
+                        ExperimentError::Usage(format!("profile-crater: cannot parse `{r}`"))
+                    })?,
+                    None => 1,
+                };
+                let r = roughtraj_benches::crater::run(ActuatorVariant::Ideal, repeats)?;
+                println!(
+                    "crater (ideal): 2D miss {:.3} m ({:.2}%), {} iterations, {} simulations, error {:.2e} m, median {:.1} ms",
+                    r.miss_2d_m,
+                    r.miss_2d_percent,
+                    r.iterations,
+                    r.simulations,
+                    r.final_error_m,
+                    1e3 * r.time_s.median
+                );
+                return Ok(());
+            }
+            "-h" | "--help" => return Err(ExperimentError::Usage("help".into())),
+            other => {
+                return Err(ExperimentError::Usage(format!(
+                    "unknown argument `{other}`"
+                )));
+            }
+        }
+    }
+    let mut config = Config::new(quick, seed);
+    if let Some(n) = trials {
+        config.sweep_trials_per_level = n;
+        config.mode = "custom".into();
+    }
+    if let Some(l) = levels {
+        config.levels_m = l;
+        config.mode = "custom".into();
+    }
+    if let Some(o) = out {
+        config.out_dir = o;
+    }
+    if let Some(r) = report {
+        config.report = r;
+    }
+    eprintln!(
+        "experiment: mode {}, seed {}, {} sweep trials per level, {} threads",
+        config.mode,
+        config.seed,
+        config.sweep_trials_per_level,
+        rayon::current_num_threads()
+    );
+    let results = run::run(config)?;
+    for p in run::write_outputs(&results)? {
+        eprintln!("wrote {}", p.display());
+    }
+    for c in &results.crater {
+        eprintln!(
+            "crater {:>14}: 2D miss {:.3} m = {:.2}% of arc; 3D {} iterations, error {:.2e} m, {}",
+            c.variant.label(),
+            c.miss_2d_m,
+            c.miss_2d_percent,
+            c.iterations,
+            c.final_error_m,
+            c.termination
+        );
+    }
+    for l in &results.sweep {
+        eprintln!(
+            "sweep rho {:.2}: {}/{} converged, mean iterations {:.2}, median 2D miss {:.2}%",
+            l.roughness_m,
+            l.converged,
+            l.with_goal,
+            l.mean_iterations,
+            l.miss_2d_percent.map_or(f64::NAN, |q| q.median)
+        );
+    }
+    let planar_ok = results.planar.iter().filter(|t| t.converged).count();
+    eprintln!(
+        "planar grid: {planar_ok}/{} converged; total {:.1} s",
+        results.planar.len(),
+        results.wall_time_s
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match main_inner() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("experiment: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
