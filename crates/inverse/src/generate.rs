@@ -2,8 +2,8 @@
 
 use roughtraj_actuator::ActuationModel;
 use roughtraj_forward::{
-    Controls, ForwardError, IdentityActuation, PolynomialControls, SimOptions, Simulator,
-    SpeedProfile, StartState, TerrainMode, Trajectory,
+    Controls, ForwardError, IdentityActuation, Integrator, PolynomialControls, SimOptions,
+    Simulator, SpeedProfile, StartState, TerrainMode, Trajectory,
 };
 use roughtraj_newton::{IterationRecord, Termination};
 use roughtraj_suspension::{Settler, Suspension};
@@ -49,6 +49,11 @@ pub struct GeneratorOptions {
     pub speed: SpeedFreedom,
     /// Degree of the ω polynomial (3 = the paper's cubic).
     pub omega_degree: usize,
+    /// Integrator of the flat (2D) model. Its motion is smooth (no terrain), so RK4 with long
+    /// steps is both faster and more accurate than the 3D model's short Euler steps.
+    pub flat_integrator: Integrator,
+    /// Longest step of the flat model, m (its time step is capped at this over 0.2 m/s).
+    pub flat_max_step_m: f64,
     /// Skip the 3D solve (return the flat solution, driven on the terrain).
     pub flat_only: bool,
 }
@@ -65,6 +70,8 @@ impl Default for GeneratorOptions {
             flat_tolerance_factor: 0.1,
             speed: SpeedFreedom::Auto,
             omega_degree: 3,
+            flat_integrator: Integrator::Rk4,
+            flat_max_step_m: 0.2,
             flat_only: false,
         }
     }
@@ -234,10 +241,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         options: GeneratorOptions,
     ) -> Result<Self, InverseError> {
         validate(&options)?;
-        let flat_opts = SimOptions {
-            terrain_mode: TerrainMode::Flat,
-            ..sim
-        };
+        let flat_opts = flat_sim_options(&sim, &options);
         let full = Simulator::new(settler.clone(), actuation, sim).map_err(|source| {
             InverseError::Start {
                 stage: "3D",
@@ -265,6 +269,13 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
     /// Replaces the settings.
     pub fn set_options(&mut self, options: GeneratorOptions) -> Result<(), InverseError> {
         validate(&options)?;
+        let flat_opts = flat_sim_options(self.full.options(), &options);
+        self.flat
+            .set_options(flat_opts)
+            .map_err(|source| InverseError::Start {
+                stage: "flat",
+                source: Box::new(source),
+            })?;
         self.options = options;
         Ok(())
     }
@@ -272,6 +283,11 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
     /// The full forward model.
     pub fn simulator(&mut self) -> &mut Simulator<S, A> {
         &mut self.full
+    }
+
+    /// The flat (2D) forward model of the flat solve: terrain skipped, ideal actuation.
+    pub fn flat_simulator(&mut self) -> &mut Simulator<S, IdentityActuation> {
+        &mut self.flat
     }
 
     /// Solves the flat, ideal-actuator problem only (seeded by the closed-form guess).
@@ -486,7 +502,25 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
     }
 }
 
+/// The flat model's simulation settings: the 3D ones with the terrain skipped and the flat
+/// integrator and step.
+fn flat_sim_options(sim: &SimOptions, o: &GeneratorOptions) -> SimOptions {
+    SimOptions {
+        terrain_mode: TerrainMode::Flat,
+        integrator: o.flat_integrator,
+        max_ds_m: o.flat_max_step_m,
+        max_dt_s: o.flat_max_step_m / 0.2,
+        ..*sim
+    }
+}
+
 fn validate(o: &GeneratorOptions) -> Result<(), InverseError> {
+    if !(o.flat_max_step_m.is_finite() && o.flat_max_step_m > 0.0) {
+        return Err(InverseError::InvalidOption {
+            field: "flat_max_step_m",
+            reason: "must be a positive number of metres",
+        });
+    }
     let t = &o.tolerances;
     for (field, v) in [
         ("tolerances.x_m", t.x_m),

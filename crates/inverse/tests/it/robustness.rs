@@ -8,13 +8,12 @@ use roughtraj_inverse::{Goal, InverseError};
 use crate::common::{ideal, origin};
 
 fn check_flat_claim(start: &StartState, goal: &Goal, stage: &roughtraj_inverse::Stage) {
-    // re-simulate the returned controls independently of the solver's bookkeeping
+    // re-simulate the returned controls with a fresh flat model, independently of the solver's
+    // bookkeeping
     let mut g = ideal();
-    let mut options = *g.simulator().options();
-    options.terrain_mode = TerrainMode::Flat;
-    g.simulator().set_options(options).unwrap();
+    assert_eq!(g.flat_simulator().options().terrain_mode, TerrainMode::Flat);
     let end = g
-        .simulator()
+        .flat_simulator()
         .simulate_terminal(
             &roughtraj_terrain::Plane::FLAT,
             start,
@@ -25,7 +24,11 @@ fn check_flat_claim(start: &StartState, goal: &Goal, stage: &roughtraj_inverse::
     let e = roughtraj_inverse::TerminalError::between(&end, start.pose, goal);
     assert!(
         e.x.abs() <= 1e-3 && e.y.abs() <= 1e-3 && e.yaw.abs() <= 0.01,
-        "{goal:?}: {e:?}"
+        "{goal:?} from {:?}: re-simulated {e:?}, solver said {:?} after {} iterations ({:?})",
+        start.velocity,
+        stage.error,
+        stage.iterations,
+        stage.termination
     );
     assert!(stage.controls.duration() > 0.0);
 }
