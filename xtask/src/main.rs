@@ -61,7 +61,14 @@ fn test() -> Result<(), String> {
     cargo("fmt", &["fmt", "--all", "--", "--check"], &[])?;
     cargo(
         "clippy",
-        &["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"],
+        &[
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ],
         &[],
     )?;
     cargo("test", &["test", "--workspace", "--all-targets"], &[])?;
