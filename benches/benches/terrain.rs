@@ -41,6 +41,9 @@ fn terrain_queries(c: &mut Criterion) {
     let crater = Crater::new(0.0, 0.0, 4.0, 0.6, 0.3, 1.5).expect("valid crater");
     bench_one(c, "terrain/plane", &plane, &pts);
     bench_one(c, "terrain/wave", &wave, &pts);
+    // Constant along x (kx = 0, a corrugation): one sin_cos per sample instead of two.
+    let ridge = Wave::new(0.04, 0.0, 2.7, std::f64::consts::FRAC_PI_2, 1.1).expect("valid wave");
+    bench_one(c, "terrain/wave_kx0", &ridge, &pts);
     bench_one(c, "terrain/crater", &crater, &pts);
 
     let mut terms: Vec<Analytic> = Vec::new();

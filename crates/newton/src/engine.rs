@@ -210,6 +210,10 @@ where
             decrease,
         } => (initial, Some((increase, decrease))),
     };
+    // Lean square path: a square undamped system with gradient_tolerance = 0 needs neither the
+    // column norms nor the cosine test (LocalMinimum reduces to "gradient exactly zero"), and
+    // the LU kernel ignores the column scaling.
+    let lean = m == n && lm.is_none() && s.gradient_tolerance == 0.0;
     let mut iteration = 0;
     let mut step_fraction = 0.0;
     let mut used_lambda = 0.0;
@@ -224,12 +228,13 @@ where
             damping: used_lambda,
             residual_evaluations: counts.residual,
         });
-        if phi < *best_merit || converged(b.r, v.tolerances) {
+        let is_converged = converged(b.r, v.tolerances);
+        if phi < *best_merit || is_converged {
             b.best_p.copy_from_slice(p);
             b.best_r.copy_from_slice(b.r);
             *best_merit = phi;
         }
-        if converged(b.r, v.tolerances) {
+        if is_converged {
             return Ok((Termination::Converged, iteration));
         }
         if iteration >= s.max_iterations {
@@ -251,37 +256,54 @@ where
         if !analytic {
             finite_difference(problem, s, v, b, p, counts, iteration)?;
         }
-        if !all_finite(b.jac) {
-            return Ok((Termination::NonFiniteJacobian, iteration));
-        }
-
-        // Weighted system, gradient of the merit, column norms.
+        // Weighted system (the Jacobian's finite check folded into the weighting pass).
+        let mut jac_finite = true;
         for (i, (rw, (r, w))) in b.rw.iter_mut().zip(b.r.iter().zip(v.weights)).enumerate() {
             *rw = r * w;
             for j in 0..n {
-                b.jw[j * m + i] = b.jac[j * m + i] * w;
+                let x = b.jac[j * m + i];
+                jac_finite &= x.is_finite();
+                b.jw[j * m + i] = x * w;
             }
         }
-        let rnorm = b.rw.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let mut max_col = 0.0_f64;
-        let mut cosine = 0.0_f64;
-        for j in 0..n {
-            let col = &b.jw[j * m..(j + 1) * m];
-            let g: f64 = col.iter().zip(b.rw.iter()).map(|(a, r)| a * r).sum();
-            let c = col.iter().map(|x| x * x).sum::<f64>().sqrt();
-            b.grad[j] = g;
-            b.col_scale[j] = c;
-            max_col = max_col.max(c);
-            if c > 0.0 && rnorm > 0.0 {
-                cosine = cosine.max(g.abs() / (c * rnorm));
+        if !jac_finite {
+            return Ok((Termination::NonFiniteJacobian, iteration));
+        }
+        if lean {
+            // Gradient of the merit (the line search needs it); no column norms.
+            let mut stationary = true;
+            for j in 0..n {
+                let col = &b.jw[j * m..(j + 1) * m];
+                let g: f64 = col.iter().zip(b.rw.iter()).map(|(a, r)| a * r).sum();
+                b.grad[j] = g;
+                stationary &= g == 0.0;
             }
-        }
-        if cosine <= s.gradient_tolerance {
-            return Ok((Termination::LocalMinimum, iteration));
-        }
-        let floor = if max_col > 0.0 { 1e-8 * max_col } else { 1.0 };
-        for d in b.col_scale.iter_mut() {
-            *d = d.max(floor);
+            if stationary {
+                return Ok((Termination::LocalMinimum, iteration));
+            }
+        } else {
+            // Gradient of the merit, column norms, cosine test, column scaling floor.
+            let rnorm = b.rw.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let mut max_col = 0.0_f64;
+            let mut cosine = 0.0_f64;
+            for j in 0..n {
+                let col = &b.jw[j * m..(j + 1) * m];
+                let g: f64 = col.iter().zip(b.rw.iter()).map(|(a, r)| a * r).sum();
+                let c = col.iter().map(|x| x * x).sum::<f64>().sqrt();
+                b.grad[j] = g;
+                b.col_scale[j] = c;
+                max_col = max_col.max(c);
+                if c > 0.0 && rnorm > 0.0 {
+                    cosine = cosine.max(g.abs() / (c * rnorm));
+                }
+            }
+            if cosine <= s.gradient_tolerance {
+                return Ok((Termination::LocalMinimum, iteration));
+            }
+            let floor = if max_col > 0.0 { 1e-8 * max_col } else { 1.0 };
+            for d in b.col_scale.iter_mut() {
+                *d = d.max(floor);
+            }
         }
 
         // Step and line search.

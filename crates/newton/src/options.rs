@@ -125,7 +125,9 @@ pub struct SolverOptions {
     /// Stalled when every |Δp_j| ≤ `step_tolerance` · (1 + |p_j|) for the trial step (> 0).
     pub step_tolerance: f64,
     /// Local minimum of the merit when max_j |g_j| / (‖WJ e_j‖ ‖W r‖) ≤ `gradient_tolerance`,
-    /// g = (WJ)ᵀ W r, and the residuals are not within tolerance (≥ 0).
+    /// g = (WJ)ᵀ W r, and the residuals are not within tolerance (≥ 0). With 0 on a square
+    /// undamped problem the test is exactly g = 0 and the solver skips the column norms (the
+    /// lean Newton path; a square non-singular system has g = 0 only at a root).
     pub gradient_tolerance: f64,
     /// Diverging when the merit exceeds `divergence_factor` × its initial value (> 1; only
     /// reachable without a line search).

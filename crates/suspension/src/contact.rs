@@ -2,6 +2,7 @@
 //! gradient with respect to the solver's unknowns.
 
 use nalgebra::Vector3;
+use roughtraj_terrain::analytic::sin_cos;
 use roughtraj_terrain::{Terrain, TerrainError, TerrainSample};
 
 /// How a wheel touches the terrain.
@@ -105,6 +106,9 @@ pub(crate) struct RimStart {
     /// Slope d(T(a) − a)/da of the previous search (0: unknown; any value outside the plausible
     /// range is ignored).
     pub slope: f64,
+    /// `(sin angle, cos angle)` when known: the start angle under `normal` is then found as
+    /// `angle` plus the (usually small, so trigonometry-free) rotation from it, not by atan2.
+    pub angle_sin_cos: Option<(f64, f64)>,
 }
 
 impl RimStart {
@@ -113,6 +117,7 @@ impl RimStart {
         angle: 0.0,
         normal: None,
         slope: 0.0,
+        angle_sin_cos: None,
     };
 }
 
@@ -126,18 +131,19 @@ const SLOPE_RANGE: std::ops::RangeInclusive<f64> = -10.0..=-0.1;
 fn rotate(sin_a: f64, cos_a: f64, a: f64, d: f64) -> (f64, f64) {
     if d.abs() <= 1e-3 {
         let d2 = d * d;
-        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
-        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+        // Reciprocal constants instead of divisions (the terms they scale are below 1e-6).
+        let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+        let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
         (sin_a * cd + cos_a * sd, cos_a * cd - sin_a * sd)
     } else {
-        (a + d).sin_cos()
+        sin_cos(a + d)
     }
 }
 
 /// Disc contact: finds the rim angle minimising the vertical clearance of a wheel centred at
 /// `centre` (world) whose wheel plane is spanned by the world directions `forward` (wheel x) and
 /// `up` (wheel z), starting from `start`. Returns the contact and the last secant slope (0 when
-/// unknown).
+/// unknown) and `(sin, cos)` of the contact's rim angle.
 ///
 /// Each step samples the terrain at the current rim point `p(a) = c + r (sin a·forward −
 /// cos a·up)` and moves to the rim point lowest with respect to that point's tangent plane,
@@ -158,13 +164,16 @@ pub(crate) fn disc<T: Terrain + ?Sized>(
     start: &RimStart,
     tolerance_m: f64,
     max_iterations: usize,
-) -> Result<(Contact, f64), ContactFailure> {
+) -> Result<(Contact, f64, (f64, f64)), ContactFailure> {
     // (sin T, cos T) of the rim point lowest with respect to the plane of normal n; None when
     // the plane is vertical in the wheel plane.
     let lowest_wrt = |n: &Vector3<f64>| {
         let (x, z) = (-n.dot(forward), n.dot(up));
         let norm = (x * x + z * z).sqrt();
-        (norm > 0.0 && norm.is_finite()).then(|| (x / norm, z / norm))
+        (norm > 0.0 && norm.is_finite()).then(|| {
+            let inv = 1.0 / norm;
+            (x * inv, z * inv)
+        })
     };
     // The angle is tracked both as a number and as (sin a, cos a); moves update both without
     // trigonometric calls in the common case.
@@ -173,14 +182,23 @@ pub(crate) fn disc<T: Terrain + ?Sized>(
         .filter(|n| n.dot(up) > 0.0)
         .and_then(|n| lowest_wrt(&n))
     {
-        Some((s0, c0)) => (s0.atan2(c0), s0, c0),
+        Some((s0, c0)) => {
+            let a0 = match start.angle_sin_cos {
+                // a0 = angle + (a0 − angle), the difference from the rotation between the two.
+                Some((sp, cp)) if start.angle.is_finite() => {
+                    wrap_angle(start.angle + angle_between(s0 * cp - c0 * sp, c0 * cp + s0 * sp))
+                }
+                _ => s0.atan2(c0),
+            };
+            (a0, s0, c0)
+        }
         None => {
             let a0 = if start.angle.is_finite() {
                 wrap_angle(start.angle)
             } else {
                 0.0
             };
-            let (s0, c0) = a0.sin_cos();
+            let (s0, c0) = sin_cos(a0);
             (a0, s0, c0)
         }
     };
@@ -230,6 +248,7 @@ pub(crate) fn disc<T: Terrain + ?Sized>(
                     angle: wrap_angle(a + step),
                 },
                 slope,
+                (s_end, c_end),
             ));
         }
         previous = Some((a, fixed_point_residual));
@@ -253,7 +272,7 @@ fn angle_between(y: f64, x: f64) -> f64 {
         t * (1.0
             - t2 * (1.0 / 3.0
                 - t2 * (1.0 / 5.0
-                    - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 * (1.0 / 11.0 - t2 / 13.0))))))
+                    - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 * (1.0 / 11.0 - t2 * (1.0 / 13.0)))))))
     } else {
         y.atan2(x)
     }

@@ -1,9 +1,10 @@
 //! Rocker-bogie suspension with a differential (JPL's Rocky 7, Sojourner, MER, MSL family).
 
 use nalgebra::Vector3;
+use roughtraj_terrain::analytic::sin_cos;
 
 use crate::error::GeometryError;
-use crate::suspension::{JointLimit, Suspension, WheelFrame, rot_y, rot_z};
+use crate::suspension::{JointLimit, Suspension, WheelFrame, rot_y, rot_y_sin_cos, rot_z};
 use crate::{MAX_JOINTS, MAX_WHEELS};
 
 /// One side of a rocker-bogie: positions in metres, each in its parent's frame, with every
@@ -156,6 +157,7 @@ fn side_frames(
     side: &RockerBogieSide,
     radius_m: f64,
     rho: f64,
+    (sin_rho, cos_rho): (f64, f64),
     rho_sign: f64,
     beta: f64,
     beta_index: usize,
@@ -164,7 +166,8 @@ fn side_frames(
 ) {
     let v = |a: [f64; 3]| Vector3::new(a[0], a[1], a[2]);
     let pivot = v(side.rocker_pivot_m);
-    let rocker = rot_y(rho_sign * rho);
+    // rot_y(rho_sign·ρ) from the shared sin ρ, cos ρ (one sin_cos for both sides).
+    let rocker = rot_y_sin_cos(rho_sign * sin_rho, cos_rho);
     let bogie_rot = rot_y(rho_sign * rho + beta);
     let bogie_pivot = pivot + rocker * v(side.bogie_pivot_m);
     let y = Vector3::y();
@@ -249,10 +252,12 @@ impl Suspension for RockerBogie {
         let g = &self.geometry;
         let r = g.wheel_radius_m;
         let (left, rest) = frames.split_at_mut(3);
+        let rho_sin_cos = sin_cos(q[0]);
         side_frames(
             &g.left,
             r,
             q[0],
+            rho_sin_cos,
             1.0,
             q[1],
             1,
@@ -263,6 +268,7 @@ impl Suspension for RockerBogie {
             &g.right,
             r,
             q[0],
+            rho_sin_cos,
             -1.0,
             q[2],
             2,

@@ -172,6 +172,9 @@ struct Workspace {
     pitch_axis: Vector3<f64>,
     /// Reference point, world frame, m.
     origin: Vector3<f64>,
+    /// Yaw of the last evaluated pose, rad, and its rotation Rz(yaw).
+    yaw_rad: f64,
+    rot_yaw: Matrix3<f64>,
     rows: usize,
     coords: usize,
 }
@@ -187,6 +190,8 @@ impl Workspace {
             roll_axis: Vector3::x(),
             pitch_axis: Vector3::y(),
             origin: Vector3::zeros(),
+            yaw_rad: 0.0,
+            rot_yaw: Matrix3::identity(),
             rows: 0,
             coords: 0,
         }
@@ -206,7 +211,12 @@ impl Workspace {
         steering: &[f64; MAX_WHEELS],
     ) -> Result<(), EvalFailure> {
         suspension.wheel_frames(&state.coordinates, steering, &mut self.frames);
-        let (rz, ry, rx) = (rot_z(pose.yaw), rot_y(state.pitch), rot_x(state.roll));
+        // The yaw is fixed during a settle: Rz is recomputed only when it changes.
+        if pose.yaw.to_bits() != self.yaw_rad.to_bits() {
+            self.yaw_rad = pose.yaw;
+            self.rot_yaw = rot_z(pose.yaw);
+        }
+        let (rz, ry, rx) = (self.rot_yaw, rot_y(state.pitch), rot_x(state.roll));
         let rzy = rz * ry;
         let r = rzy * rx;
         self.rotation = r;
@@ -225,9 +235,8 @@ impl Workspace {
         {
             let centre = self.origin + r * frame.centre_m;
             let found = match model {
-                ContactModel::Vertical => {
-                    contact::vertical(terrain, &centre, frame.radius_m).map(|c| (c, 0.0))
-                }
+                ContactModel::Vertical => contact::vertical(terrain, &centre, frame.radius_m)
+                    .map(|c| (c, 0.0, (0.0, 1.0))),
                 ContactModel::Disc => {
                     let w = r * frame.rotation;
                     contact::disc(
@@ -242,11 +251,13 @@ impl Workspace {
                     )
                 }
             };
-            let (c, found_slope) = found.map_err(|failure| EvalFailure { wheel: i, failure })?;
+            let (c, found_slope, angle_sin_cos) =
+                found.map_err(|failure| EvalFailure { wheel: i, failure })?;
             *rim = RimStart {
                 angle: c.angle,
                 normal: Some(Vector3::new(-c.sample.dz_dx, -c.sample.dz_dy, 1.0)),
                 slope: found_slope,
+                angle_sin_cos: Some(angle_sin_cos),
             };
             *slope = found_slope;
             *wheel = WheelEval {
@@ -275,6 +286,11 @@ impl Workspace {
         row[0] = 1.0;
         row[1] = n.dot(&self.roll_axis.cross(&arm));
         row[2] = n.dot(&self.pitch_axis.cross(&arm));
+        // World-frame ∂q/∂q_k = R·dc + (R·dω) × (q − c), so with the body-frame normal
+        // n_b = Rᵀ N and offset o_b = Rᵀ (q − c) (R a rotation: (R a) × (R b) = R (a × b)):
+        // N·∂q/∂q_k = n_b·dc + n_b·(dω × o_b) = n_b·dc + dω·(o_b × n_b).
+        let n_body = self.rotation.tr_mul(&n);
+        let twist = self.rotation.tr_mul(&offset).cross(&n_body);
         for ((out, dc), dw) in row
             .iter_mut()
             .skip(3)
@@ -282,8 +298,7 @@ impl Workspace {
             .zip(&frame.d_rotation)
             .take(self.coords)
         {
-            // World-frame ∂q/∂q_k = R·dc + (R·dω) × (q − c).
-            *out = n.dot(&(self.rotation * dc)) + n.dot(&(self.rotation * dw).cross(&offset));
+            *out = n_body.dot(dc) + dw.dot(&twist);
         }
         row
     }
@@ -435,7 +450,13 @@ impl Engine {
         // Trust limit: 0.25 m of altitude, 0.5 rad of any angle per step.
         so.max_step = Some((0..n).map(|j| if j == 0 { 0.25 } else { 0.5 }).collect());
         // Least squares (more wheels than unknowns): stop at the minimum of the residual norm.
-        so.gradient_tolerance = if m > n { 1e-9 } else { 1e-13 };
+        // Square: 0 selects the engine's lean Newton path (no column norms; a local minimum
+        // only where the gradient is exactly zero — any non-root ends in an error anyway).
+        so.gradient_tolerance = match m.cmp(&n) {
+            std::cmp::Ordering::Greater => 1e-9,
+            std::cmp::Ordering::Equal => 0.0,
+            std::cmp::Ordering::Less => 1e-13,
+        };
         so.step_tolerance = 1e-14;
         Some(match (n, m) {
             (3, 3) => Engine::F3x3(FixedSolver::new(&so).ok()?),
@@ -649,6 +670,9 @@ impl<S: Suspension> Settler<S> {
                             angle: seed.contact_angles.get(i).copied().unwrap_or(0.0),
                             normal: Some(c.normal),
                             slope: seed.contact_slopes.get(i).copied().unwrap_or(0.0),
+                            // sin_cos of the angle plus the relative rotation would cost about
+                            // what the search's atan2 does.
+                            angle_sin_cos: None,
                         },
                         _ => RimStart::LOWEST,
                     };
@@ -663,6 +687,7 @@ impl<S: Suspension> Settler<S> {
                         angle: 0.0,
                         normal: Some(n),
                         slope: 0.0,
+                        angle_sin_cos: Some((0.0, 1.0)),
                     };
                 }
                 state
@@ -740,7 +765,7 @@ impl<S: Suspension> Settler<S> {
         };
         let configuration = self.configuration(&pose, &final_state, report.iterations);
         match reason {
-            None => self.check_limits(configuration),
+            None => self.check_limits(&configuration).map(|()| configuration),
             Some(reason) => Err(SettleError::NotConverged {
                 max_residual: configuration.max_residual,
                 best: Box::new(configuration),
@@ -950,7 +975,7 @@ impl<S: Suspension> Settler<S> {
         }
     }
 
-    fn check_limits(&self, configuration: Configuration) -> Result<Configuration, SettleError> {
+    fn check_limits(&self, configuration: &Configuration) -> Result<(), SettleError> {
         if self.options.check_joint_limits {
             for ((name, limit), angle) in self
                 .suspension
@@ -965,12 +990,12 @@ impl<S: Suspension> Settler<S> {
                         angle_rad: *angle,
                         min_rad: limit.min_rad,
                         max_rad: limit.max_rad,
-                        configuration: Box::new(configuration),
+                        configuration: Box::new(*configuration),
                     });
                 }
             }
         }
-        Ok(configuration)
+        Ok(())
     }
 }
 

@@ -1,6 +1,7 @@
 //! The [`Suspension`] trait: a vehicle's joints, wheels and their analytic derivatives.
 
 use nalgebra::{Matrix3, Vector3};
+use roughtraj_terrain::analytic::sin_cos;
 
 use crate::{MAX_JOINTS, MAX_WHEELS};
 
@@ -180,18 +181,23 @@ forward_suspension!(&S, Box<S>, std::sync::Arc<S>);
 
 /// Rotation about x by `a` rad (right-handed).
 pub(crate) fn rot_x(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = sin_cos(a);
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 
 /// Rotation about y by `a` rad (right-handed; positive puts +x down).
 pub(crate) fn rot_y(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = sin_cos(a);
+    rot_y_sin_cos(s, c)
+}
+
+/// [`rot_y`] from `(sin a, cos a)`.
+pub(crate) fn rot_y_sin_cos(s: f64, c: f64) -> Matrix3<f64> {
     Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
 
 /// Rotation about z by `a` rad (right-handed).
 pub(crate) fn rot_z(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = sin_cos(a);
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }

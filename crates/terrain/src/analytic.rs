@@ -121,6 +121,10 @@ pub struct Wave {
     ky: f64,
     phase_x: f64,
     phase_y: f64,
+    /// (sin, cos) of the x factor's argument when kx = 0 (it is then the constant phase_x).
+    fixed_x: Option<(f64, f64)>,
+    /// (sin, cos) of the y factor's argument when ky = 0.
+    fixed_y: Option<(f64, f64)>,
 }
 
 impl Wave {
@@ -133,12 +137,21 @@ impl Wave {
         phase_x: f64,
         phase_y: f64,
     ) -> Result<Self, ParameterError> {
+        let (kx, ky) = (check_finite("kx", kx)?, check_finite("ky", ky)?);
+        let (phase_x, phase_y) = (
+            check_finite("phase_x", phase_x)?,
+            check_finite("phase_y", phase_y)?,
+        );
+        // A wave constant along one axis (a corrugation) needs one sin_cos per sample, not two:
+        // with k = 0 the argument k·x + p is exactly p for every finite x.
         Ok(Wave {
             amplitude: check_finite("amplitude", amplitude)?,
-            kx: check_finite("kx", kx)?,
-            ky: check_finite("ky", ky)?,
-            phase_x: check_finite("phase_x", phase_x)?,
-            phase_y: check_finite("phase_y", phase_y)?,
+            kx,
+            ky,
+            phase_x,
+            phase_y,
+            fixed_x: (kx == 0.0).then(|| sin_cos(phase_x)),
+            fixed_y: (ky == 0.0).then(|| sin_cos(phase_y)),
         })
     }
 
@@ -157,8 +170,14 @@ impl Wave {
 
     #[inline]
     fn eval(&self, x: f64, y: f64) -> TerrainSample {
-        let (sa, ca) = (self.kx * x + self.phase_x).sin_cos();
-        let (sb, cb) = (self.ky * y + self.phase_y).sin_cos();
+        let (sa, ca) = match self.fixed_x {
+            Some(sc) => sc,
+            None => sin_cos(self.kx * x + self.phase_x),
+        };
+        let (sb, cb) = match self.fixed_y {
+            Some(sc) => sc,
+            None => sin_cos(self.ky * y + self.phase_y),
+        };
         TerrainSample {
             height: self.amplitude * sa * cb,
             dz_dx: self.amplitude * self.kx * ca * cb,
@@ -393,5 +412,127 @@ impl From<Bump> for Analytic {
 impl From<Crater> for Analytic {
     fn from(v: Crater) -> Self {
         Analytic::Crater(v)
+    }
+}
+
+/// Largest |x| taken by the inline reduction of [`sin_cos`]; beyond it, libm.
+const SIN_COS_INLINE_MAX: f64 = 1.0e5;
+
+/// `(sin x, cos x)` within 2.3e-16 (one ulp of 1) of libm's, absolute — terrain heights and
+/// vehicle attitudes need absolute, not relative, accuracy — at about a third of libm's cost.
+/// The analytic terrains use it; so may any hot path that needs the same accuracy.
+///
+/// For |x| ≤ 1e5: x = k·π/2 + y with |y| ≤ π/4, k = round(2x/π) (< 2¹⁶), reduced with π/2 split
+/// as P1 + P2 + P2T where P1 and P2 carry 33 significant bits (so k·P1 and k·P2 are exact and,
+/// by Sterbenz, so is x − k·P1); then the fdlibm minimax polynomials for sin and cos on
+/// [−π/4, π/4] (error below 1 ulp) and the quadrant k mod 4. Larger or non-finite x: libm.
+///
+/// ```
+/// let (s, c) = roughtraj_terrain::analytic::sin_cos(1.0);
+/// assert!((s - 1.0_f64.sin()).abs() <= 2.3e-16 && (c - 1.0_f64.cos()).abs() <= 2.3e-16);
+/// ```
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    // π/2 = P1 + P2 + P2T (fdlibm's pio2_1, pio2_2, pio2_2t).
+    const P1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
+    const P2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
+    const P2T: f64 = f64::from_bits(0x3BA3_198A_2E03_7073);
+    // Adding and subtracting 1.5·2⁵² rounds a |v| < 2⁵¹ to the nearest integer.
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    // sin y ≈ y + y³·(S1 + z·(S2 + … + z·S6)), z = y².
+    const S1: f64 = -0.16666666666666632;
+    const S2: f64 = 0.00833333333332249;
+    const S3: f64 = -0.0001984126982985795;
+    const S4: f64 = 2.7557313707070068e-06;
+    const S5: f64 = -2.5050760253406863e-08;
+    const S6: f64 = 1.58969099521155e-10;
+    // cos y ≈ 1 − z/2 + z²·(C1 + z·(C2 + … + z·C6)).
+    const C1: f64 = 0.0416666666666666;
+    const C2: f64 = -0.001388888888887411;
+    const C3: f64 = 2.480158728947673e-05;
+    const C4: f64 = -2.7557314351390663e-07;
+    const C5: f64 = 2.087572321298175e-09;
+    const C6: f64 = -1.1359647557788195e-11;
+    // One comparison that also sends NaN to libm (`x.is_nan() ||` costs a few % of a settle).
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if !(x.abs() <= SIN_COS_INLINE_MAX) {
+        return x.sin_cos();
+    }
+    let k = (x * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
+    let y = ((x - k * P1) - k * P2) - k * P2T;
+    let z = y * y;
+    let sin = y + y * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+    let cos = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    // |k| < 2¹⁶, so the conversion is exact; the quadrant is k mod 4 (two's complement).
+    match (k as i64) & 3 {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::sin_cos;
+    use proptest::prelude::*;
+
+    /// Two ulps of 1: the bound on |fast − libm| (each within about one ulp of the truth).
+    const TOL: f64 = 2.0 * f64::EPSILON;
+
+    fn check(x: f64) {
+        let (s, c) = sin_cos(x);
+        let (s0, c0) = x.sin_cos();
+        assert!((s - s0).abs() <= TOL, "sin({x:e}): {s:e} vs libm {s0:e}");
+        assert!((c - c0).abs() <= TOL, "cos({x:e}): {c:e} vs libm {c0:e}");
+    }
+
+    proptest! {
+        #[test]
+        fn sin_cos_matches_libm_on_terrain_arguments(x in -100.0..100.0f64) {
+            check(x);
+        }
+
+        #[test]
+        fn sin_cos_matches_libm_up_to_the_inline_limit(x in -1.0e5..1.0e5f64) {
+            check(x);
+        }
+
+        #[test]
+        fn sin_cos_matches_libm_near_quadrant_boundaries_and_zeros(
+            k in -60_000i32..60_000, eighths in 0u8..2, d in -1e-9..1e-9f64,
+        ) {
+            // Near k·π/2 (zeros of sin or cos) and k·π/2 + π/4 (where the quadrant flips).
+            let x = f64::from(k) * std::f64::consts::FRAC_PI_2
+                + f64::from(eighths) * std::f64::consts::FRAC_PI_4
+                + d;
+            check(x);
+        }
+    }
+
+    #[test]
+    fn sin_cos_special_values() {
+        for x in [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            1e-8,
+            std::f64::consts::PI,
+            1.0e5,
+            -1.0e5,
+        ] {
+            check(x);
+        }
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        // Beyond the inline range, and non-finite input, it is libm's answer exactly.
+        for x in [1.0e5 + 1.0, -3.0e7, 1e300] {
+            assert_eq!(sin_cos(x), x.sin_cos());
+        }
+        let (s, c) = sin_cos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
+        let (s, c) = sin_cos(f64::INFINITY);
+        assert!(s.is_nan() && c.is_nan());
     }
 }

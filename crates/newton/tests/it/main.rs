@@ -4,6 +4,7 @@
 
 mod common;
 mod failures;
+mod lean;
 mod least_squares;
 mod min_norm;
 mod square;

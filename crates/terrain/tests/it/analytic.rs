@@ -29,6 +29,29 @@ proptest! {
     }
 
     #[test]
+    fn axis_aligned_wave_matches_its_one_dimensional_closed_form(
+        a in -1.0..1.0f64, k in -3.0..3.0f64, px in -3.2..3.2f64, py in -3.2..3.2f64,
+        x in -20.0..20.0f64, y in -20.0..20.0f64,
+    ) {
+        // kx = 0: z = A·sin(px)·cos(k·y + py), ∂z/∂x = 0, ∂z/∂y = −A·k·sin(px)·sin(k·y + py).
+        let w = Wave::new(a, 0.0, k, px, py).unwrap();
+        let s = w.sample(x, y).unwrap();
+        let arg = k * y + py;
+        prop_assert!((s.height - a * px.sin() * arg.cos()).abs() <= 1e-15);
+        prop_assert_eq!(s.dz_dx, 0.0);
+        prop_assert!((s.dz_dy + a * k * px.sin() * arg.sin()).abs() <= 1e-15);
+        assert_gradient_matches_fd(&w, x, y, H, TOL);
+        // ky = 0: z = A·sin(k·x + px)·cos(py), ∂z/∂y = 0.
+        let w = Wave::new(a, k, 0.0, px, py).unwrap();
+        let s = w.sample(x, y).unwrap();
+        let arg = k * x + px;
+        prop_assert!((s.height - a * arg.sin() * py.cos()).abs() <= 1e-15);
+        prop_assert!((s.dz_dx - a * k * arg.cos() * py.cos()).abs() <= 1e-15);
+        prop_assert_eq!(s.dz_dy, 0.0);
+        assert_gradient_matches_fd(&w, x, y, H, TOL);
+    }
+
+    #[test]
     fn bump_gradient_matches_central_differences(
         a in -2.0..2.0f64, cx in -5.0..5.0f64, cy in -5.0..5.0f64, sigma in 0.2..5.0f64,
         x in -10.0..10.0f64, y in -10.0..10.0f64,
