@@ -30,6 +30,15 @@ fn inverse(c: &mut Criterion) {
     c.bench_function("inverse/flat_8m_3m", |b| {
         b.iter(|| black_box(generator.solve_flat(&start, black_box(&planar_goal))))
     });
+    let mut fast = roughtraj_benches::setup::rocky7_planar_generator().expect("generator");
+    let stage = fast.solve_flat(&start, &planar_goal).expect("flat solve");
+    eprintln!(
+        "inverse/flat_8m_3m_rk4_20cm: {} iterations, {} simulations",
+        stage.iterations, stage.simulations
+    );
+    c.bench_function("inverse/flat_8m_3m_rk4_20cm", |b| {
+        b.iter(|| black_box(fast.solve_flat(&start, black_box(&planar_goal))))
+    });
 
     let terrain = crater().expect("crater");
     let mut group = c.benchmark_group("inverse/crater");

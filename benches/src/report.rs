@@ -373,7 +373,7 @@ pub fn markdown(r: &Results) -> String {
     let _ = writeln!(
         s,
         "Start at the origin at 1 m/s; goals x ∈ {{5, 10, …, 30}} m × y ∈ {{−10, −5, 0, 5, 10}} m × yaw ∈ {{−60°, −30°, 0°, 30°, 60°}}, \
-         v_f = 1 m/s, ω_f = 0; flat terrain, ideal actuators, `Generator::solve_flat` from the closed-form guess (flat tolerances \
+         v_f = 1 m/s, ω_f = 0; flat terrain, ideal actuators, `Generator::solve_flat` from the closed-form guess, flat model integrated by RK4 with 20 cm steps (`GeneratorOptions::fast_flat`) (flat tolerances \
          are 0.1× the 3D ones: 0.1 mm, 0.001 rad). A widely used interpreted implementation converges on 139 of these 150 from \
          its default guess.\n"
     );

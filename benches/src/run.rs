@@ -11,7 +11,7 @@ use roughtraj_actuator::Actuation;
 use crate::crater::{self, CraterRun};
 use crate::planar::{self, PlanarTrial};
 use crate::report;
-use crate::setup::{ActuatorVariant, ExperimentError, rocky7_generator};
+use crate::setup::{ActuatorVariant, ExperimentError, rocky7_generator, rocky7_planar_generator};
 use crate::suspension::{self, SettleSummary};
 use crate::sweep::{self, LevelSummary, SweepTrial};
 
@@ -155,20 +155,17 @@ pub fn run(config: Config) -> Result<Results, ExperimentError> {
     let pb = bar(goals.len(), "planar");
     let planar: Vec<PlanarTrial> = goals
         .par_iter()
-        .map_init(
-            || rocky7_generator(Actuation::rocky7_ideal()),
-            |generator, goal| {
-                let r = match generator {
-                    Ok(g) => planar::solve(g, goal),
-                    Err(e) => PlanarTrial {
-                        reason: e.to_string(),
-                        ..planar::failed(goal)
-                    },
-                };
-                pb.inc(1);
-                r
-            },
-        )
+        .map_init(rocky7_planar_generator, |generator, goal| {
+            let r = match generator {
+                Ok(g) => planar::solve(g, goal),
+                Err(e) => PlanarTrial {
+                    reason: e.to_string(),
+                    ..planar::failed(goal)
+                },
+            };
+            pb.inc(1);
+            r
+        })
         .collect();
     pb.finish();
 

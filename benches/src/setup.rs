@@ -154,6 +154,17 @@ impl ActuatorVariant {
     }
 }
 
+/// A Rocky 7 generator for planar-only solves: [`GeneratorOptions::fast_flat`] (the flat
+/// model integrated by RK4 with 20 cm steps), otherwise as [`rocky7_generator`].
+pub fn rocky7_planar_generator() -> Result<Generator<RockerBogie, Actuation>, InverseError> {
+    Generator::new(
+        rocky7_settler(),
+        Actuation::rocky7_ideal(),
+        SimOptions::default(),
+        GeneratorOptions::fast_flat(),
+    )
+}
+
 /// A Rocky 7 trajectory generator (disc contact, default simulation and generator options:
 /// Euler steps of at most 2.5 cm / 50 ms, tolerances 1 mm / 0.01 rad / 0.01 rad/s).
 pub fn rocky7_generator(

@@ -49,13 +49,28 @@ pub struct GeneratorOptions {
     pub speed: SpeedFreedom,
     /// Degree of the ω polynomial (3 = the paper's cubic).
     pub omega_degree: usize,
-    /// Integrator of the flat (2D) model. Its motion is smooth (no terrain), so RK4 with long
-    /// steps is both faster and more accurate than the 3D model's short Euler steps.
-    pub flat_integrator: Integrator,
-    /// Longest step of the flat model, m (its time step is capped at this over 0.2 m/s).
-    pub flat_max_step_m: f64,
+    /// Integrator of the flat (2D) model; None (the default) uses the 3D model's, so the flat
+    /// and 3D models differ only by the terrain and the actuation and the "2D miss" measures
+    /// the terrain's effect alone. For planar-only use (state lattices on flat ground) choose
+    /// `Some(Integrator::Rk4)` with `flat_max_step_m = Some(0.2)`: ~10× fewer steps, and more
+    /// exact — the flat motion has no terrain to resolve.
+    pub flat_integrator: Option<Integrator>,
+    /// Longest step of the flat model, m (its time step is capped at this over 0.2 m/s); None
+    /// uses the 3D model's step limits.
+    pub flat_max_step_m: Option<f64>,
     /// Skip the 3D solve (return the flat solution, driven on the terrain).
     pub flat_only: bool,
+}
+
+impl GeneratorOptions {
+    /// The defaults with the fast, exact flat model (RK4, 20 cm steps) for planar-only use.
+    pub fn fast_flat() -> Self {
+        Self {
+            flat_integrator: Some(Integrator::Rk4),
+            flat_max_step_m: Some(0.2),
+            ..Self::default()
+        }
+    }
 }
 
 impl Default for GeneratorOptions {
@@ -70,8 +85,8 @@ impl Default for GeneratorOptions {
             flat_tolerance_factor: 0.1,
             speed: SpeedFreedom::Auto,
             omega_degree: 3,
-            flat_integrator: Integrator::Rk4,
-            flat_max_step_m: 0.2,
+            flat_integrator: None,
+            flat_max_step_m: None,
             flat_only: false,
         }
     }
@@ -505,17 +520,24 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
 /// The flat model's simulation settings: the 3D ones with the terrain skipped and the flat
 /// integrator and step.
 fn flat_sim_options(sim: &SimOptions, o: &GeneratorOptions) -> SimOptions {
-    SimOptions {
+    let mut flat = SimOptions {
         terrain_mode: TerrainMode::Flat,
-        integrator: o.flat_integrator,
-        max_ds_m: o.flat_max_step_m,
-        max_dt_s: o.flat_max_step_m / 0.2,
         ..*sim
+    };
+    if let Some(integrator) = o.flat_integrator {
+        flat.integrator = integrator;
     }
+    if let Some(step) = o.flat_max_step_m {
+        flat.max_ds_m = step;
+        flat.max_dt_s = step / 0.2;
+    }
+    flat
 }
 
 fn validate(o: &GeneratorOptions) -> Result<(), InverseError> {
-    if !(o.flat_max_step_m.is_finite() && o.flat_max_step_m > 0.0) {
+    if let Some(step) = o.flat_max_step_m
+        && !(step.is_finite() && step > 0.0)
+    {
         return Err(InverseError::InvalidOption {
             field: "flat_max_step_m",
             reason: "must be a positive number of metres",

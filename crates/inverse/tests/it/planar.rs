@@ -102,3 +102,47 @@ fn circular_arc_goal_recovers_constant_curvature() {
         "{p:?}"
     );
 }
+
+#[test]
+fn fast_flat_model_solves_the_same_problem_to_within_the_euler_error() {
+    use roughtraj_inverse::{Generator, GeneratorOptions};
+    let goal = Goal {
+        x: 8.0,
+        y: 3.0,
+        yaw: 0.5,
+        v: 1.0,
+        omega: 0.0,
+    };
+    let settler = roughtraj_suspension::Settler::new(
+        roughtraj_suspension::RockerBogie::rocky7(),
+        roughtraj_suspension::ContactModel::Disc,
+        roughtraj_suspension::SettleOptions::default(),
+    );
+    let mut fast = Generator::new(
+        settler,
+        roughtraj_actuator::Actuation::rocky7_ideal(),
+        roughtraj_forward::SimOptions::default(),
+        GeneratorOptions::fast_flat(),
+    )
+    .unwrap();
+    let mut default = ideal();
+    let a = fast.solve_flat(&origin(1.0), &goal).unwrap();
+    let b = default.solve_flat(&origin(1.0), &goal).unwrap();
+    assert!(a.converged() && b.converged());
+    // the RK4 model takes ~8× fewer steps (20 cm vs 2.5 cm)
+    let n_fast = fast.flat_simulator().step_count(&a.controls).unwrap();
+    let n_default = default.flat_simulator().step_count(&b.controls).unwrap();
+    assert!(n_default >= 7 * n_fast, "{n_default} vs {n_fast}");
+    // the RK4 answer driven by the Euler model misses by Euler's O(ds) error only
+    let end = default
+        .flat_simulator()
+        .simulate_terminal(
+            &roughtraj_terrain::Plane::FLAT,
+            &origin(1.0),
+            &a.controls,
+            None,
+        )
+        .unwrap();
+    let e = roughtraj_inverse::TerminalError::between(&end, origin(1.0).pose, &goal);
+    assert!(e.distance() < 0.03 && e.distance() > 1e-4, "{e:?}");
+}
