@@ -361,7 +361,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             *t *= o.flat_tolerance_factor;
         }
         let (fd, iters) = (o.flat_fd_effect, o.max_flat_iterations);
-        newton_stage(
+        let (stage, _) = newton_stage(
             "flat",
             &mut self.flat,
             &Plane::FLAT,
@@ -372,7 +372,9 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             controls,
             fd,
             iters,
-        )
+            false,
+        )?;
+        Ok(stage)
     }
 
     /// Generates a trajectory on `terrain`: closed-form guess → flat solve → 3D solve.
@@ -416,7 +418,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             Err(e) => (None, Some(e.to_string())),
         };
         let o = self.options.clone();
-        let stage = if o.flat_only {
+        let (stage, trajectory) = if o.flat_only {
             let mut s = flat.clone();
             s.error = flat_miss.as_ref().map_or(s.error, |m| m.error);
             s.termination = if s.error.within(&o.constraints, &o.tolerances) {
@@ -424,7 +426,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             } else {
                 Termination::IterationLimit
             };
-            s
+            (s, flat_miss.as_ref().map(|m| m.trajectory.clone()))
         } else {
             let tie = match o.speed {
                 SpeedFreedom::Tied => true,
@@ -453,15 +455,19 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 controls,
                 o.fd_effect,
                 o.max_iterations,
+                true,
             )?
         };
-        let trajectory = self
-            .full
-            .simulate_trajectory(terrain, start, &stage.controls, None)
-            .map_err(|source| InverseError::Start {
-                stage: "3D",
-                source: Box::new(source),
-            })?;
+        let trajectory = match trajectory {
+            Some(t) => t,
+            None => self
+                .full
+                .simulate_trajectory(terrain, start, &stage.controls, None)
+                .map_err(|source| InverseError::Start {
+                    stage: "3D",
+                    source: Box::new(source),
+                })?,
+        };
         let converged = stage.converged();
         let (termination, iterations) = (stage.termination, stage.iterations);
         let solution = Solution {
@@ -614,7 +620,9 @@ fn check_inputs(start: &StartState, goal: &Goal) -> Result<(), InverseError> {
     Ok(())
 }
 
-/// Runs one Newton solve of `controls` against the goal on `terrain`.
+/// Runs one Newton solve of `controls` against the goal on `terrain`. The returned point is
+/// simulated once more for its full terminal error — as a recorded trajectory when `record`
+/// (the caller needs it anyway), terminal-only otherwise.
 #[allow(clippy::too_many_arguments)]
 fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
     stage: &'static str,
@@ -627,7 +635,8 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
     controls: PolynomialControls,
     fd_effect: f64,
     max_iterations: usize,
-) -> Result<Stage, InverseError> {
+    record: bool,
+) -> Result<(Stage, Option<Trajectory>), InverseError> {
     let n = controls.params().len();
     let m = components.len();
     let tol: Vec<f64> = components.iter().map(|c| tolerances.of(*c)).collect();
@@ -697,28 +706,35 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
             source: Box::new(source),
         })?;
     let simulations = problem.evaluations + 1;
-    let end = sim_terminal(problem.sim, terrain, start, &controls).map_err(|source| {
-        InverseError::Start {
+    let to_error = |source| InverseError::Start {
+        stage,
+        source: Box::new(source),
+    };
+    let (end, trajectory) = if record {
+        let t = problem
+            .sim
+            .simulate_trajectory(terrain, start, &controls, None)
+            .map_err(to_error)?;
+        let end = t.terminal().copied().ok_or(InverseError::Solver {
             stage,
-            source: Box::new(source),
-        }
-    })?;
+            message: "the final simulation recorded no samples".to_string(),
+        })?;
+        (end, Some(t))
+    } else {
+        let end = problem
+            .sim
+            .simulate_terminal(terrain, start, &controls, None)
+            .map_err(to_error)?;
+        (end, None)
+    };
     let error = TerminalError::between(&end, start.pose, goal);
-    Ok(Stage {
+    let stage = Stage {
         termination: report.termination,
         iterations: report.iterations,
         simulations,
         error,
         controls,
         history,
-    })
-}
-
-fn sim_terminal<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
-    sim: &mut Simulator<S, A>,
-    terrain: &T,
-    start: &StartState,
-    controls: &PolynomialControls,
-) -> Result<roughtraj_forward::VehicleState, ForwardError> {
-    sim.simulate_terminal(terrain, start, controls, None)
+    };
+    Ok((stage, trajectory))
 }
