@@ -122,6 +122,18 @@ impl FirstOrderLag {
     pub fn tau_s(&self) -> f64 {
         self.tau_s
     }
+
+    /// One exact step for validated inputs (cannot fail).
+    #[inline]
+    fn advance(&mut self, dt_s: f64, command: f64) -> f64 {
+        if dt_s.to_bits() != self.cached_dt_s.to_bits() {
+            // 1 − e^(−x) = −expm1(−x), accurate for small x.
+            self.cached_gain = -(-dt_s / self.tau_s).exp_m1();
+            self.cached_dt_s = dt_s;
+        }
+        self.output += self.cached_gain * (command - self.output);
+        self.output
+    }
 }
 
 impl Actuator for FirstOrderLag {
@@ -134,13 +146,7 @@ impl Actuator for FirstOrderLag {
     }
     #[inline]
     fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
-        if dt_s != self.cached_dt_s {
-            // 1 − e^(−x) = −expm1(−x), accurate for small x.
-            self.cached_gain = -(-dt_s / self.tau_s).exp_m1();
-            self.cached_dt_s = dt_s;
-        }
-        self.output += self.cached_gain * (command - self.output);
-        Ok(self.output)
+        Ok(self.advance(dt_s, command))
     }
     fn output(&self) -> f64 {
         self.output
@@ -162,7 +168,8 @@ impl Actuator for FirstOrderLag {
 pub struct Delay {
     delay_s: f64,
     min_dt_s: f64,
-    /// Ring buffer of (step length (s), command held over it); `head` is the newest entry.
+    /// Ring buffer of (step length (s), command held over it); `head` is the newest entry
+    /// (the last slot while the buffer is empty, so the first push lands in slot 0).
     samples: Vec<(f64, f64)>,
     head: usize,
     len: usize,
@@ -173,6 +180,13 @@ pub struct Delay {
     /// Number of newest entries whose step length equals the newest one's (bitwise): within
     /// that run the delayed sample is found by index arithmetic instead of a walk.
     uniform_run: usize,
+    /// Read plan for the last step length (bits; 0 = none, never a valid step): whether the
+    /// delay is a whole number `plan_back` of such steps, else the fraction `plan_frac` between
+    /// samples `plan_back` and `plan_back + 1` back (so steady steps divide and round once).
+    plan_dt_bits: u64,
+    plan_exact: bool,
+    plan_back: usize,
+    plan_frac: f64,
     output: f64,
 }
 
@@ -206,11 +220,15 @@ impl Delay {
             delay_s,
             min_dt_s,
             samples: vec![(0.0, 0.0); capacity],
-            head: 0,
+            head: capacity - 1,
             len: 0,
             tail_value: 0.0,
             evicted: false,
             uniform_run: 0,
+            plan_dt_bits: 0,
+            plan_exact: false,
+            plan_back: 0,
+            plan_frac: 0.0,
             output: 0.0,
         })
     }
@@ -227,32 +245,37 @@ impl Delay {
         self.min_dt_s
     }
 
+    #[inline(always)]
     fn push(&mut self, dt_s: f64, command: f64) {
         let cap = self.samples.len();
-        let next = if self.len == 0 || self.head + 1 == cap {
-            0
-        } else {
-            self.head + 1
-        };
-        if self.len == cap {
-            // `next` is the oldest entry: it becomes the tail.
-            self.tail_value = self.samples[next].1;
-            self.evicted = true;
-        } else {
-            self.len += 1;
+        let head = self.head;
+        let next = if head + 1 >= cap { 0 } else { head + 1 };
+        // Step lengths are finite and > 0, so bitwise equality is `==`.
+        let same_dt = self.uniform_run > 0
+            && self
+                .samples
+                .get(head)
+                .is_some_and(|s| s.0.to_bits() == dt_s.to_bits());
+        if let Some(slot) = self.samples.get_mut(next) {
+            if self.len == cap {
+                // `next` is the oldest entry: it becomes the tail.
+                self.tail_value = slot.1;
+                self.evicted = true;
+            } else {
+                self.len += 1;
+            }
+            *slot = (dt_s, command);
         }
-        let same_dt = self.uniform_run > 0 && self.samples[self.head].0 == dt_s;
         self.uniform_run = if same_dt {
             (self.uniform_run + 1).min(self.len)
         } else {
             1
         };
-        self.samples[next] = (dt_s, command);
         self.head = next;
     }
 
     /// Sample `j` steps back from the newest (j == len: the tail value).
-    #[inline]
+    #[inline(always)]
     fn back(&self, j: usize) -> f64 {
         if j >= self.len {
             return self.tail_value;
@@ -266,27 +289,60 @@ impl Delay {
         .1
     }
 
-    /// Fast read when the delay falls within the run of equal steps; None otherwise.
-    #[inline]
-    fn read_uniform(&self, dt_s: f64) -> Option<f64> {
+    /// Where the delayed sample lies for steps of `dt_s`, in units of steps back.
+    #[cold]
+    fn plan(&mut self, dt_s: f64) {
         let x = self.delay_s / dt_s;
         let n = x.round();
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         if (x - n).abs() <= Self::SNAP {
-            let j = n as usize;
-            return (j <= self.uniform_run).then(|| self.back(j));
+            self.plan_exact = true;
+            self.plan_back = n as usize;
+            self.plan_frac = 0.0;
+        } else {
+            let j_f = x.floor();
+            self.plan_exact = false;
+            self.plan_back = j_f as usize;
+            self.plan_frac = x - j_f;
         }
-        let j_f = x.floor();
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let j = j_f as usize;
+        self.plan_dt_bits = dt_s.to_bits();
+    }
+
+    /// Fast read when the delay falls within the run of equal steps; None otherwise.
+    #[inline(always)]
+    fn read_uniform(&mut self, dt_s: f64) -> Option<f64> {
+        if dt_s.to_bits() != self.plan_dt_bits {
+            self.plan(dt_s);
+        }
+        let j = self.plan_back;
+        if self.plan_exact {
+            return if j <= self.uniform_run {
+                Some(self.back(j))
+            } else {
+                None
+            };
+        }
         if j < self.uniform_run {
             let (newer, older) = (self.back(j), self.back(j + 1));
-            return Some(newer + (x - j_f) * (older - newer));
+            return Some(newer + self.plan_frac * (older - newer));
         }
         None
     }
 
+    /// One step for validated inputs: record the command, read the delayed value.
+    #[inline(always)]
+    fn advance(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        self.push(dt_s, command);
+        self.output = match self.read_uniform(dt_s) {
+            Some(value) => value,
+            None => self.read(dt_s)?,
+        };
+        Ok(self.output)
+    }
+
     /// The delayed value: walk back from the newest sample accumulating ages.
+    #[cold]
+    #[inline(never)]
     fn read(&self, dt_s: f64) -> Result<f64, ActuatorError> {
         let cap = self.samples.len();
         let snap = Self::SNAP * dt_s;
@@ -329,7 +385,7 @@ impl Delay {
 
 impl Actuator for Delay {
     fn reset(&mut self, value: f64) {
-        self.head = 0;
+        self.head = self.samples.len() - 1;
         self.len = 0;
         self.tail_value = value;
         self.evicted = false;
@@ -342,12 +398,7 @@ impl Actuator for Delay {
     }
     #[inline]
     fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
-        self.push(dt_s, command);
-        self.output = match self.read_uniform(dt_s) {
-            Some(value) => value,
-            None => self.read(dt_s)?,
-        };
-        Ok(self.output)
+        self.advance(dt_s, command)
     }
     fn output(&self) -> f64 {
         self.output
@@ -479,6 +530,22 @@ impl Saturation {
         })
     }
 
+    /// One step (cannot fail).
+    #[inline]
+    fn advance(&mut self, command: f64) -> f64 {
+        // f64::clamp's rule (NaN passes through) without its bounds assertion: min ≤ max is
+        // checked at construction.
+        let mut v = command;
+        if v < self.min {
+            v = self.min;
+        }
+        if v > self.max {
+            v = self.max;
+        }
+        self.output = v;
+        v
+    }
+
     /// Symmetric limit ±`limit`.
     ///
     /// # Errors
@@ -498,8 +565,7 @@ impl Actuator for Saturation {
     }
     #[inline]
     fn step_unchecked(&mut self, _dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
-        self.output = command.clamp(self.min, self.max);
-        Ok(self.output)
+        Ok(self.advance(command))
     }
     fn output(&self) -> f64 {
         self.output
@@ -656,6 +722,16 @@ impl Dynamics {
     }
 }
 
+/// Step every stage in order (the general pipeline), out of line.
+#[inline(never)]
+fn step_stages(stages: &mut [Stage], dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+    let mut v = command;
+    for s in stages {
+        v = s.step_unchecked(dt_s, v)?;
+    }
+    Ok(v)
+}
+
 impl Actuator for Dynamics {
     fn reset(&mut self, value: f64) {
         let mut v = value;
@@ -670,12 +746,27 @@ impl Actuator for Dynamics {
         check_step(dt_s, command)?;
         self.step_unchecked(dt_s, command)
     }
-    #[inline]
+    #[inline(always)]
     fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
-        let mut v = command;
-        for s in &mut self.stages {
-            v = s.step_unchecked(dt_s, v)?;
-        }
+        // The common short pipelines inline (no call, no Result through memory); anything
+        // else walks the stages out of line. Each arm applies the same stage rules in order.
+        let v = match self.stages.as_mut_slice() {
+            [] => command,
+            [Stage::Lag(lag)] => lag.advance(dt_s, command),
+            [Stage::Saturation(limit), Stage::Lag(lag)] => {
+                lag.advance(dt_s, limit.advance(command))
+            }
+            // Rocky 7 with a transport delay (see crate::Rocky7Actuation).
+            [Stage::Delay(delay), Stage::Lag(lag)] => {
+                lag.advance(dt_s, delay.advance(dt_s, command)?)
+            }
+            [
+                Stage::Delay(delay),
+                Stage::Saturation(limit),
+                Stage::Lag(lag),
+            ] => lag.advance(dt_s, limit.advance(delay.advance(dt_s, command)?)),
+            stages => step_stages(stages, dt_s, command)?,
+        };
         self.output = v;
         Ok(v)
     }

@@ -95,6 +95,10 @@ pub struct WheelLayout {
     inverse_normal: [f64; 3],
 }
 
+/// Below this |vx|/vy (vx < 0 < vy), π/2 + atan(|vx|/vy) rounds to the double π/2: half an ulp
+/// of π/2 above the double, minus the double's shortfall from π/2 (6.123e-17).
+const BACKWARD_RATIO_MIN: f64 = 4.978_996_250_514_79e-17;
+
 /// Determinant of the normal matrix, relative to its diagonal product, below which (v, ω) is
 /// considered unobservable.
 const SINGULAR_RELATIVE: f64 = 1e-12;
@@ -197,20 +201,7 @@ impl WheelLayout {
         let vx = body.v - body.omega * wheel.y_m;
         let vy = body.omega * wheel.x_m;
         if wheel.steered {
-            let (speed, steer) = if vx == 0.0 && vy == 0.0 {
-                (0.0, 0.0)
-            } else {
-                let magnitude = (vx * vx + vy * vy).sqrt();
-                let angle = vy.atan2(vx);
-                // Fold into (−π/2, π/2]: a wheel rolling backwards is steered the short way.
-                if angle > FRAC_PI_2 {
-                    (-magnitude, angle - std::f64::consts::PI)
-                } else if angle <= -FRAC_PI_2 {
-                    (-magnitude, angle + std::f64::consts::PI)
-                } else {
-                    (magnitude, angle)
-                }
-            };
+            let (speed, steer) = Self::steer_demand(vx, vy);
             WheelDemand {
                 velocity_x_mps: vx,
                 velocity_y_mps: vy,
@@ -226,6 +217,42 @@ impl WheelLayout {
                 steer_rad: 0.0,
                 skid_mps: vy,
             }
+        }
+    }
+
+    /// Signed drive speed and steering angle (rad, in (−π/2, π/2]) of a steered wheel whose
+    /// contact point moves at (vx, vy) (m/s, body frame); (0, 0) for a zero velocity.
+    ///
+    /// The angle is atan2(vy, vx) folded into (−π/2, π/2] with a negative speed when the wheel
+    /// rolls backwards, i.e. atan(vy/vx) with the sign of vx on the speed; vx = 0 gives π/2
+    /// with the sign of vy. atan is evaluated inline (fdlibm's method, ~1 ulp).
+    #[inline]
+    pub(crate) fn steer_demand(vx: f64, vy: f64) -> (f64, f64) {
+        if vx == 0.0 && vy == 0.0 {
+            return (0.0, 0.0);
+        }
+        let magnitude = (vx * vx + vy * vy).sqrt();
+        if vx == 0.0 {
+            return (if vy > 0.0 { magnitude } else { -magnitude }, FRAC_PI_2);
+        }
+        if vx < 0.0 && vy > 0.0 && -vx <= BACKWARD_RATIO_MIN * vy {
+            // atan2(vy, vx) = π/2 + atan(−vx/vy) rounds to π/2 itself, which is not folded:
+            // the wheel rolls forward at +90° (as the atan2 formulation decides).
+            return (magnitude, FRAC_PI_2);
+        }
+        let angle = roughtraj_fastmath::atan(vy / vx);
+        let speed = if vx > 0.0 { magnitude } else { -magnitude };
+        // |vy/vx| huge: atan rounds to −π/2, outside the range. Rolling backwards (vx < 0 < vy,
+        // beyond the ratio above) atan2 − π gives the double just above −π/2; rolling forwards
+        // (vy < 0 < vx) atan2 gives −π/2, folded to π/2 with the speed reversed.
+        if angle <= -FRAC_PI_2 {
+            if vx < 0.0 {
+                (speed, -FRAC_PI_2 + f64::EPSILON)
+            } else {
+                (-speed, FRAC_PI_2)
+            }
+        } else {
+            (speed, angle)
         }
     }
 
@@ -280,18 +307,55 @@ impl WheelLayout {
         let (mut r1, mut r2) = (0.0, 0.0);
         for (i, w) in self.wheels.iter().enumerate() {
             let (s, c, sn) = motion(i);
-            if w.steered {
-                let (bx, by) = (s * c, s * sn);
-                r1 += bx;
-                r2 += -w.y_m * bx + w.x_m * by;
-            } else {
-                r1 += s;
-                r2 -= w.y_m * s;
-            }
+            Self::accumulate(w, s, c, sn, &mut r1, &mut r2);
         }
+        let velocity = self.solve(r1, r2)?;
+        Ok(InverseSolution {
+            velocity,
+            residual_mps: self.residual_by(velocity, motion),
+        })
+    }
+
+    /// Add wheel `w`'s term of the right-hand side r = Σ aᵀb of the normal equations, for a
+    /// rolling speed `s` (m/s) along (cos δ, sin δ) = (`c`, `sn`) (ignored for a fixed wheel).
+    #[inline(always)]
+    pub(crate) fn accumulate(w: &Wheel, s: f64, c: f64, sn: f64, r1: &mut f64, r2: &mut f64) {
+        if w.steered {
+            let (bx, by) = (s * c, s * sn);
+            *r1 += bx;
+            *r2 += -w.y_m * bx + w.x_m * by;
+        } else {
+            *r1 += s;
+            *r2 -= w.y_m * s;
+        }
+    }
+
+    /// (v, ω) = N⁻¹ r, the least-squares body velocity.
+    ///
+    /// # Errors
+    /// [`ActuatorError::NonFiniteCommand`] when the solution is not finite.
+    #[inline(always)]
+    pub(crate) fn solve(&self, r1: f64, r2: f64) -> Result<BodyVelocity, ActuatorError> {
         let [m11, m12, m22] = self.inverse_normal;
         let v = m11 * r1 + m12 * r2;
         let omega = m12 * r1 + m22 * r2;
+        if !(v.is_finite() && omega.is_finite()) {
+            return Err(ActuatorError::NonFiniteCommand {
+                quantity: "wheel motion",
+                value: v + omega,
+            });
+        }
+        Ok(BodyVelocity { v, omega })
+    }
+
+    /// Root-sum-square residual (m/s) of the wheel equations at `body`, with wheel i's
+    /// (speed, cos δ, sin δ) given by `motion(i)`.
+    pub(crate) fn residual_by(
+        &self,
+        body: BodyVelocity,
+        mut motion: impl FnMut(usize) -> (f64, f64, f64),
+    ) -> f64 {
+        let BodyVelocity { v, omega } = body;
         let mut sum_sq = 0.0;
         for (i, w) in self.wheels.iter().enumerate() {
             let (s, c, sn) = motion(i);
@@ -302,15 +366,60 @@ impl WheelLayout {
                 sum_sq += ey * ey;
             }
         }
-        if !(v.is_finite() && omega.is_finite()) {
-            return Err(ActuatorError::NonFiniteCommand {
-                quantity: "wheel motion",
-                value: v + omega,
-            });
+        sum_sq.sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::WheelLayout;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    /// The atan2 formulation: atan2 folded into (−π/2, π/2] with a signed speed.
+    fn atan2_fold(vx: f64, vy: f64) -> (f64, f64) {
+        let m = (vx * vx + vy * vy).sqrt();
+        let a = vy.atan2(vx);
+        if a > FRAC_PI_2 {
+            (-m, a - PI)
+        } else if a <= -FRAC_PI_2 {
+            (-m, a + PI)
+        } else {
+            (m, a)
         }
-        Ok(InverseSolution {
-            velocity: BodyVelocity { v, omega },
-            residual_mps: sum_sq.sqrt(),
-        })
+    }
+
+    #[test]
+    fn steer_demand_folds_like_atan2_even_at_the_quarter_turn() {
+        // Near-sideways contact velocities, where the fold is decided by rounding.
+        for vy in [0.1635, -0.1635, 1.0, -3.7, 1e-3] {
+            for e in 0..=400 {
+                let r = 10f64.powf(-19.0 + f64::from(e) / 100.0);
+                for vx in [r * vy, -r * vy, 0.0, -0.0] {
+                    let (s, a) = WheelLayout::steer_demand(vx, vy);
+                    let (s_ref, a_ref) = atan2_fold(vx, vy);
+                    assert_eq!(s.signum(), s_ref.signum(), "vx {vx}, vy {vy}");
+                    assert!((s - s_ref).abs() <= 1e-15 * s_ref.abs(), "vx {vx}, vy {vy}");
+                    assert!(
+                        (a - a_ref).abs() <= 4.5e-16,
+                        "vx {vx}, vy {vy}: {a} vs {a_ref}"
+                    );
+                }
+            }
+        }
+        // Every direction.
+        for k in 0..=7200 {
+            let t = -PI + PI * f64::from(k) / 3600.0;
+            let (vx, vy) = (0.7 * t.cos(), 0.7 * t.sin());
+            let (s, a) = WheelLayout::steer_demand(vx, vy);
+            let (s_ref, a_ref) = atan2_fold(vx, vy);
+            assert!((s - s_ref).abs() <= 1e-15, "direction {t}");
+            assert!(
+                (a - a_ref).abs() <= 4.5e-16,
+                "direction {t}: {a} vs {a_ref}"
+            );
+            assert!(a > -FRAC_PI_2 && a <= FRAC_PI_2);
+        }
+        assert_eq!(WheelLayout::steer_demand(0.0, 0.0), (0.0, 0.0));
     }
 }

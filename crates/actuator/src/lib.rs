@@ -27,7 +27,11 @@
 //!    far the wheels are from a rigid-body motion ([`InverseSolution::residual_mps`]).
 //!
 //! Ideal actuators and no slip give back the command exactly ([`ActuationModel::is_identity`]).
-//! Stepping never allocates: delay lines are allocated when built.
+//! Stepping never allocates: delay lines are allocated when built. It is also cheap (it runs once
+//! per simulation step): the steering angles' atan and sin/cos are evaluated inline (within about
+//! one ulp of libm), a steering angle that did not change costs no trigonometry and one at its
+//! demanded value takes (cos δ, sin δ) from the contact velocity, an identity model skips the
+//! inverse solve, and the slip fraction is reused while the attitude repeats.
 //!
 //! Settings files use the serde types [`Rocky7Actuation`], [`ActuationSpec`], [`DynamicsSpec`],
 //! [`StageSpec`] and [`SlipSpec`] (all `deny_unknown_fields`), validated into models with typed

@@ -5,6 +5,7 @@ use crate::slip::clip_slip;
 use crate::{
     Actuator, ActuatorError, Attitude, BodyVelocity, Dynamics, Slip, SlipModel, WheelLayout,
 };
+use roughtraj_fastmath as fastmath;
 
 /// The whole command → achieved-velocity model of a vehicle. Users may implement it.
 ///
@@ -53,8 +54,10 @@ struct WheelState<A> {
     steer: Option<A>,
     /// Last steering command (held while the wheel's demanded velocity is zero).
     steer_command_rad: f64,
-    /// Achieved ground speed (m/s) and (cos, sin) of the achieved steering angle.
+    /// Achieved ground speed (m/s) and (cos, sin) of the achieved steering angle `steer_rad`
+    /// (kept so that an unchanged angle costs no trigonometry).
     speed_mps: f64,
+    steer_rad: f64,
     cos_steer: f64,
     sin_steer: f64,
 }
@@ -75,7 +78,12 @@ pub struct Actuation<A: Actuator = Dynamics, S: SlipModel = Slip> {
     wheels: Vec<WheelState<A>>,
     slip: S,
     identity: bool,
-    last: InverseSolution,
+    /// Achieved velocity of the last step (None after a reset); its residual is computed on
+    /// demand from the wheel state, which the step leaves as it was solved from.
+    last: Option<BodyVelocity>,
+    /// Last (roll bits, pitch bits) and the kept fraction 1 − clip(s) there: the slip model is
+    /// a pure function of the attitude, which often repeats from step to step.
+    slip_cache: Option<((u64, u64), f64)>,
 }
 
 impl Actuation {
@@ -108,6 +116,7 @@ impl<A: Actuator, S: SlipModel> Actuation<A, S> {
                 steer: w.steered.then(|| steer.clone()),
                 steer_command_rad: 0.0,
                 speed_mps: 0.0,
+                steer_rad: 0.0,
                 cos_steer: 1.0,
                 sin_steer: 0.0,
             })
@@ -117,7 +126,8 @@ impl<A: Actuator, S: SlipModel> Actuation<A, S> {
             wheels,
             slip,
             identity,
-            last: InverseSolution::default(),
+            last: None,
+            slip_cache: None,
         };
         model.reset_unchecked(BodyVelocity::default());
         model
@@ -149,10 +159,23 @@ impl<A: Actuator, S: SlipModel> Actuation<A, S> {
 
     /// The inverse-kinematics solution of the last step (velocity and rigid-body residual);
     /// the default (zeros) after a reset. For an identity model the velocity is the command
-    /// and the residual is computed from the wheel motions as usual.
+    /// (the wheel round trip is skipped) and the residual is that of the wheel motions against
+    /// the command (zero up to rounding).
     #[must_use]
     pub fn last_solution(&self) -> InverseSolution {
-        self.last
+        self.last.map_or_else(InverseSolution::default, |velocity| {
+            let wheels = &self.wheels;
+            InverseSolution {
+                velocity,
+                residual_mps: self.layout.residual_by(velocity, |i| {
+                    (
+                        wheels[i].speed_mps,
+                        wheels[i].cos_steer,
+                        wheels[i].sin_steer,
+                    )
+                }),
+            }
+        })
     }
 
     /// Each wheel's achieved ground speed (m/s, after slip) at the end of the last step, into
@@ -176,9 +199,32 @@ impl<A: Actuator, S: SlipModel> Actuation<A, S> {
                 }
                 None => 0.0,
             };
-            (state.sin_steer, state.cos_steer) = angle.sin_cos();
+            state.steer_rad = angle;
+            (state.sin_steer, state.cos_steer) = fastmath::sin_cos(angle);
         }
-        self.last = InverseSolution::default();
+        self.last = None;
+    }
+
+    /// The kept fraction 1 − clip(s) of the drive outputs at `attitude` (finite), cached on the
+    /// attitude's bits.
+    #[inline]
+    fn keep_fraction(&mut self, attitude: Attitude) -> Result<f64, ActuatorError> {
+        let key = (attitude.roll.to_bits(), attitude.pitch.to_bits());
+        if let Some((cached, keep)) = self.slip_cache
+            && cached == key
+        {
+            return Ok(keep);
+        }
+        let slip = self.slip.slip_fraction(attitude);
+        if slip.is_nan() {
+            return Err(ActuatorError::SlipNotANumber {
+                roll_rad: attitude.roll,
+                pitch_rad: attitude.pitch,
+            });
+        }
+        let keep = 1.0 - clip_slip(slip);
+        self.slip_cache = Some((key, keep));
+        Ok(keep)
     }
 }
 
@@ -205,46 +251,56 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                 pitch_rad: attitude.pitch,
             });
         }
-        let slip = self.slip.slip_fraction(attitude);
-        if slip.is_nan() {
-            return Err(ActuatorError::SlipNotANumber {
-                roll_rad: attitude.roll,
-                pitch_rad: attitude.pitch,
-            });
-        }
-        let keep = 1.0 - clip_slip(slip);
+        let keep = self.keep_fraction(attitude)?;
+        let BodyVelocity { v, omega } = command;
         // dt and the command are validated above; wheel demands derived from them are finite
-        // (an overflow to infinity surfaces as a non-finite inverse solution).
+        // (an overflow to infinity surfaces as a non-finite inverse solution). The right-hand
+        // side of the inverse kinematics is accumulated on the way (WheelLayout::inverse_by).
+        let (mut r1, mut r2) = (0.0, 0.0);
         for (w, state) in self.layout.wheels().iter().zip(self.wheels.iter_mut()) {
-            let demand = WheelLayout::demand(w, command);
-            state.speed_mps = keep * state.drive.step_unchecked(dt, demand.speed_mps)?;
-            if let Some(steer) = &mut state.steer {
-                if demand.velocity_x_mps != 0.0 || demand.velocity_y_mps != 0.0 {
-                    state.steer_command_rad = demand.steer_rad;
-                }
-                let angle = steer.step_unchecked(dt, state.steer_command_rad)?;
-                (state.sin_steer, state.cos_steer) = angle.sin_cos();
+            // Forward rate kinematics (as WheelLayout::demand).
+            let vx = v - omega * w.y_m;
+            let Some(steer) = &mut state.steer else {
+                state.speed_mps = keep * state.drive.step_unchecked(dt, vx)?;
+                WheelLayout::accumulate(w, state.speed_mps, 1.0, 0.0, &mut r1, &mut r2);
+                continue;
+            };
+            let vy = omega * w.x_m;
+            let (speed, steer_rad) = WheelLayout::steer_demand(vx, vy);
+            state.speed_mps = keep * state.drive.step_unchecked(dt, speed)?;
+            let moving = vx != 0.0 || vy != 0.0;
+            if moving {
+                state.steer_command_rad = steer_rad;
             }
+            let angle = steer.step_unchecked(dt, state.steer_command_rad)?;
+            if angle.to_bits() != state.steer_rad.to_bits() {
+                state.steer_rad = angle;
+                (state.sin_steer, state.cos_steer) =
+                    if moving && angle.to_bits() == steer_rad.to_bits() && speed.is_normal() {
+                        // The wheel is at the demanded angle: its (sin, cos) is the contact
+                        // velocity's direction, signed like the speed (no trigonometry).
+                        (vy / speed, vx / speed)
+                    } else {
+                        fastmath::sin_cos(angle)
+                    };
+            }
+            WheelLayout::accumulate(
+                w,
+                state.speed_mps,
+                state.cos_steer,
+                state.sin_steer,
+                &mut r1,
+                &mut r2,
+            );
         }
-        let wheels = &self.wheels;
-        let solution = self.layout.inverse_by(|i| {
-            (
-                wheels[i].speed_mps,
-                wheels[i].cos_steer,
-                wheels[i].sin_steer,
-            )
-        });
         if self.identity {
             // Exact by construction; the kinematic round trip would only add rounding.
-            let residual_mps = solution.map_or(0.0, |s| s.residual_mps);
-            self.last = InverseSolution {
-                velocity: command,
-                residual_mps,
-            };
+            self.last = Some(command);
             return Ok(command);
         }
-        self.last = solution?;
-        Ok(self.last.velocity)
+        let velocity = self.layout.solve(r1, r2)?;
+        self.last = Some(velocity);
+        Ok(velocity)
     }
 
     fn is_identity(&self) -> bool {

@@ -12,6 +12,9 @@ pub const MAX_SLIP_FRACTION: f64 = 1.0 - f64::EPSILON;
 pub trait SlipModel: Clone + Send + Sync + std::fmt::Debug {
     /// The slip fraction s of every wheel at `attitude` (unclipped: the caller clips it to
     /// [0, 1)). NaN is an error reported by the caller.
+    ///
+    /// Must be a pure function of `attitude`: [`crate::Actuation`] caches the last value and
+    /// reuses it while the attitude is unchanged (bit for bit).
     fn slip_fraction(&self, attitude: Attitude) -> f64;
 
     /// True when the model never slips (s = 0 everywhere).

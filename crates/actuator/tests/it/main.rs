@@ -4,5 +4,6 @@
 mod dynamics;
 mod kinematics;
 mod model;
+mod reference;
 mod slip;
 mod spec;
