@@ -13,14 +13,18 @@ pub(crate) fn lu_solve<const K: usize>(
     b: &mut [f64; K],
     rank_tolerance: f64,
 ) -> Result<(), Singular> {
+    // Every loop runs over the full constant range 0..K with the triangular bound as a
+    // condition: with constant trip counts the compiler unrolls the whole factorisation and
+    // folds the conditions away (a `k + 1..K` range defeats that and costs about twice the
+    // instructions at K = 6).
     let mut max_pivot = 0.0_f64;
     let mut min_pivot = f64::INFINITY;
     for k in 0..K {
         let mut piv = k;
         let mut best = a[k][k].abs();
-        for i in k + 1..K {
+        for i in 0..K {
             let v = a[k][i].abs();
-            if v > best {
+            if i > k && v > best {
                 best = v;
                 piv = i;
             }
@@ -38,18 +42,22 @@ pub(crate) fn lu_solve<const K: usize>(
             return Err(Singular);
         }
         let inv = 1.0 / d;
-        for i in k + 1..K {
-            a[k][i] *= inv;
-        }
         let bk = b[k];
-        for i in k + 1..K {
-            b[i] -= a[k][i] * bk;
+        for i in 0..K {
+            if i > k {
+                a[k][i] *= inv;
+                b[i] -= a[k][i] * bk;
+            }
         }
-        for j in k + 1..K {
-            let ukj = a[j][k];
-            if ukj != 0.0 {
-                for i in k + 1..K {
-                    a[j][i] -= a[k][i] * ukj;
+        // Below-diagonal entries of column k are the multipliers l_ik; update the trailing
+        // block. (An exactly zero u_kj subtracts exact zeros from finite entries.)
+        for j in 0..K {
+            if j > k {
+                let ukj = a[j][k];
+                for i in 0..K {
+                    if i > k {
+                        a[j][i] -= a[k][i] * ukj;
+                    }
                 }
             }
         }
@@ -59,8 +67,10 @@ pub(crate) fn lu_solve<const K: usize>(
     }
     for k in (0..K).rev() {
         let mut s = b[k];
-        for j in k + 1..K {
-            s -= a[j][k] * b[j];
+        for j in 0..K {
+            if j > k {
+                s -= a[j][k] * b[j];
+            }
         }
         b[k] = s / a[k][k];
     }
@@ -184,5 +194,76 @@ impl<const N: usize, const M: usize> Kernel for FixedKernel<N, M> {
             x.copy_from_slice(&self.xn);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+    use proptest::prelude::*;
+
+    /// ‖A x − b‖∞ for column-major `a`.
+    fn residual<const K: usize>(a: &[[f64; K]; K], x: &[f64; K], b: &[f64; K]) -> f64 {
+        (0..K)
+            .map(|i| ((0..K).map(|j| a[j][i] * x[j]).sum::<f64>() - b[i]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    proptest! {
+        /// Diagonally dominated random 6×6 systems (well conditioned): the solution satisfies
+        /// A x = b to rounding.
+        #[test]
+        fn lu_solves_random_six_by_six_systems(
+            entries in proptest::collection::vec(-1.0..1.0f64, 36),
+            rhs in proptest::collection::vec(-1.0..1.0f64, 6),
+            dominance in 0.0..8.0f64,
+        ) {
+            let mut a = [[0.0; 6]; 6];
+            for (k, v) in entries.iter().enumerate() {
+                a[k / 6][k % 6] = *v;
+            }
+            for (i, col) in a.iter_mut().enumerate() {
+                col[i] += if i % 2 == 0 { dominance } else { -dominance } + 3.0;
+            }
+            let mut b = [0.0; 6];
+            b.copy_from_slice(&rhs);
+            let (a0, b0) = (a, b);
+            lu_solve(&mut a, &mut b, 1e-12).unwrap();
+            prop_assert!(residual(&a0, &b, &b0) <= 1e-12, "residual {}", residual(&a0, &b, &b0));
+        }
+    }
+
+    #[test]
+    fn lu_pivots_past_a_zero_leading_entry() {
+        // A permutation-like matrix with a zero (1,1) entry: needs row exchanges.
+        // Columns: a[col][row].
+        let a0 = [
+            [0.0, 2.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 3.0, 0.0],
+            [4.0, 1.0, 0.0, 0.0],
+        ];
+        let x_true = [1.0, -2.0, 0.5, 3.0];
+        let mut b = [0.0; 4];
+        for (i, bi) in b.iter_mut().enumerate() {
+            *bi = (0..4).map(|j| a0[j][i] * x_true[j]).sum();
+        }
+        let mut a = a0;
+        lu_solve(&mut a, &mut b, 1e-12).unwrap();
+        for (x, t) in b.iter().zip(x_true) {
+            assert!((x - t).abs() <= 1e-14, "{x} vs {t}");
+        }
+    }
+
+    #[test]
+    fn lu_reports_a_singular_matrix() {
+        // Third column = first + second.
+        let mut a = [[1.0, 2.0, 3.0], [0.5, -1.0, 2.0], [1.5, 1.0, 5.0]];
+        let mut b = [1.0, 2.0, 3.0];
+        assert!(lu_solve(&mut a, &mut b, 1e-12).is_err());
+        let mut z = [[0.0; 2]; 2];
+        let mut b = [1.0, 1.0];
+        assert!(lu_solve(&mut z, &mut b, 1e-12).is_err());
     }
 }

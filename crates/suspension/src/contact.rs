@@ -109,6 +109,9 @@ pub(crate) struct RimStart {
     /// `(sin angle, cos angle)` when known: the start angle under `normal` is then found as
     /// `angle` plus the (usually small, so trigonometry-free) rotation from it, not by atan2.
     pub angle_sin_cos: Option<(f64, f64)>,
+    /// World (x, y) of the previous contact point, m, when known. With a known `slope` the
+    /// search then corrects its start for the rim point's horizontal move since (see [`disc`]).
+    pub point_xy: Option<(f64, f64)>,
 }
 
 impl RimStart {
@@ -118,6 +121,7 @@ impl RimStart {
         normal: None,
         slope: 0.0,
         angle_sin_cos: None,
+        point_xy: None,
     };
 }
 
@@ -125,6 +129,10 @@ impl RimStart {
 /// `T' ≈ r·κ` (terrain curvature κ along the rim), so the slope lies near −1 on terrain that is
 /// smooth at the wheel's scale.
 const SLOPE_RANGE: std::ops::RangeInclusive<f64> = -10.0..=-0.1;
+
+/// Largest start correction for the rim point's move (see [`disc`]), rad; larger predictions
+/// (or NaN) are ignored and the search starts uncorrected.
+const MAX_START_CORRECTION_RAD: f64 = 0.2;
 
 /// `(sin(a + d), cos(a + d))` from `(sin a, cos a)`; small moves (the common case once the
 /// search is close) use a Taylor rotation exact to rounding for |d| ≤ 1e-3 rad.
@@ -209,6 +217,26 @@ pub(crate) fn disc<T: Terrain + ?Sized>(
         0.0
     };
     let rim = |sin_a: f64, cos_a: f64| centre + (forward * sin_a - up * cos_a) * radius_m;
+    // The start is exact for the previous tangent plane, but the rim point has moved over the
+    // terrain since: by Δ = p(a) − q horizontally (q: the previous contact). Its part along the
+    // rim tangent t = dp/da, λ = Δ·t/|t|² (rad; t and Δ horizontal), changes T by about
+    // T'·λ = (slope + 1)·λ, so F(a) ≈ (slope + 1)·λ and the secant (Newton) step
+    // −F/slope is taken before the first sample. Any lateral part of Δ is left to the search.
+    if let (Some((qx, qy)), true) = (start.point_xy, slope != 0.0) {
+        let (tx, ty) = (
+            (forward.x * ca + up.x * sa) * radius_m,
+            (forward.y * ca + up.y * sa) * radius_m,
+        );
+        let p = rim(sa, ca);
+        // d = −(slope + 1)/slope · λ, with the divisions off the path from p to d.
+        let gain = -(slope + 1.0) / (slope * (tx * tx + ty * ty));
+        let d = gain * ((p.x - qx) * tx + (p.y - qy) * ty);
+        // Only plausible corrections (a small move; NaN or infinite when t is vertical).
+        if d.abs() <= MAX_START_CORRECTION_RAD {
+            (sa, ca) = rotate(sa, ca, a, d);
+            a = wrap_angle(a + d);
+        }
+    }
     let mut previous: Option<(f64, f64)> = None;
     for _ in 0..max_iterations.max(1) {
         let point = rim(sa, ca);

@@ -121,6 +121,9 @@ pub struct Configuration {
     /// Secant slopes of the rim searches (disc model; 0 when unknown): the next settle's
     /// searches start with them.
     contact_slopes: [f64; MAX_WHEELS],
+    /// `(sin, cos)` of each contact angle (disc model): the next settle's searches start from
+    /// them without an atan2.
+    contact_angle_sin_cos: [(f64, f64); MAX_WHEELS],
     wheel_count: usize,
     contact_model: Option<ContactModel>,
 }
@@ -163,6 +166,7 @@ impl Configuration {
             contacts: [WheelContact::NONE; MAX_WHEELS],
             contact_angles: [0.0; MAX_WHEELS],
             contact_slopes: [0.0; MAX_WHEELS],
+            contact_angle_sin_cos: [(0.0, 1.0); MAX_WHEELS],
             wheel_count: 0,
             contact_model: None,
         })

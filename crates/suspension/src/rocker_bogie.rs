@@ -188,26 +188,24 @@ fn side_frames(
             link * rot_z(steer)
         };
         frame.radius_m = radius_m;
-        // coordinate 0: ρ, rotating the whole side about the rocker pivot's +y axis.
+        // coordinate 0: ρ, rotating the whole side about the rocker pivot's +y axis (written
+        // straight into the frame: no temporaries to copy).
         let rho_axis = y * rho_sign;
-        let mut d_rotation = [Vector3::zeros(); 3];
-        let mut d_centre = [Vector3::zeros(); 3];
-        d_rotation[0] = rho_axis;
-        d_centre[0] = rho_axis.cross(&(centre - pivot));
+        frame.d_rotation[0] = rho_axis;
+        frame.d_centre[0] = rho_axis.cross(&(centre - pivot));
+        for k in 1..3 {
+            frame.d_rotation[k] = Vector3::zeros();
+            frame.d_centre[k] = Vector3::zeros();
+        }
         if i > 0 {
             // the side's bogie coordinate rotates the bogie about its pivot's +y axis.
-            if let (Some(dw), Some(dc)) =
-                (d_rotation.get_mut(beta_index), d_centre.get_mut(beta_index))
-            {
+            if let (Some(dw), Some(dc)) = (
+                frame.d_rotation.get_mut(beta_index),
+                frame.d_centre.get_mut(beta_index),
+            ) {
                 *dw = y;
                 *dc = y.cross(&(centre - bogie_pivot));
             }
-        }
-        for (d, v) in frame.d_rotation.iter_mut().zip(d_rotation) {
-            *d = v;
-        }
-        for (d, v) in frame.d_centre.iter_mut().zip(d_centre) {
-            *d = v;
         }
     }
 }

@@ -258,6 +258,7 @@ impl Workspace {
                 normal: Some(Vector3::new(-c.sample.dz_dx, -c.sample.dz_dy, 1.0)),
                 slope: found_slope,
                 angle_sin_cos: Some(angle_sin_cos),
+                point_xy: Some((c.point.x, c.point.y)),
             };
             *slope = found_slope;
             *wheel = WheelEval {
@@ -660,8 +661,9 @@ impl<S: Suspension> Settler<S> {
                         value: f64::NAN,
                     });
                 }
-                // Rim searches start from the seed's contacts: their angles, the terrain normals
-                // found there (seen in the wheels' new frames) and the searches' secant slopes.
+                // Rim searches start from the seed's contacts: their angles (with their sin and
+                // cos), the terrain normals found there (seen in the wheels' new frames), the
+                // searches' secant slopes and the contact points.
                 let same_model =
                     seed.contacts().len() == rows && seed.contact_model == Some(self.contact);
                 for (i, rim) in self.work.rim.iter_mut().enumerate() {
@@ -670,9 +672,8 @@ impl<S: Suspension> Settler<S> {
                             angle: seed.contact_angles.get(i).copied().unwrap_or(0.0),
                             normal: Some(c.normal),
                             slope: seed.contact_slopes.get(i).copied().unwrap_or(0.0),
-                            // sin_cos of the angle plus the relative rotation would cost about
-                            // what the search's atan2 does.
-                            angle_sin_cos: None,
+                            angle_sin_cos: seed.contact_angle_sin_cos.get(i).copied(),
+                            point_xy: Some((c.point.x, c.point.y)),
                         },
                         _ => RimStart::LOWEST,
                     };
@@ -688,6 +689,7 @@ impl<S: Suspension> Settler<S> {
                         normal: Some(n),
                         slope: 0.0,
                         angle_sin_cos: Some((0.0, 1.0)),
+                        point_xy: None,
                     };
                 }
                 state
@@ -949,14 +951,20 @@ impl<S: Suspension> Settler<S> {
         let w = &self.work;
         let mut contacts = [WheelContact::NONE; MAX_WHEELS];
         let mut angles = [0.0; MAX_WHEELS];
-        for ((c, a), e) in contacts
+        let mut angle_sin_cos = [(0.0, 1.0); MAX_WHEELS];
+        for (((c, a), sc), (e, rim)) in contacts
             .iter_mut()
             .zip(angles.iter_mut())
-            .zip(&w.wheels)
+            .zip(angle_sin_cos.iter_mut())
+            .zip(w.wheels.iter().zip(&w.rim))
             .take(w.rows)
         {
             *c = e.wheel_contact();
             *a = e.contact.angle;
+            // The rim start of the last evaluation holds the (sin, cos) of its contact angle.
+            if let Some(v) = rim.angle_sin_cos {
+                *sc = v;
+            }
         }
         Configuration {
             pose: *pose,
@@ -970,6 +978,7 @@ impl<S: Suspension> Settler<S> {
             contacts,
             contact_angles: angles,
             contact_slopes: w.slopes,
+            contact_angle_sin_cos: angle_sin_cos,
             wheel_count: w.rows,
             contact_model: Some(self.contact),
         }

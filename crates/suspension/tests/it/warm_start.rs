@@ -114,6 +114,35 @@ fn warm_settles_along_a_path_take_one_newton_step_and_few_terrain_samples() {
 }
 
 #[test]
+fn rim_starts_corrected_for_the_contacts_move_save_samples_after_the_newton_step() {
+    // The first evaluation of a warm settle needs about two samples per wheel (the contact
+    // moved 2.5 cm over curved terrain); the second, after the Newton step, starts from the
+    // first's contacts corrected for the rim points' small horizontal moves with the secant
+    // curvature and should mostly need one. 12 + 6 = 18 at best; without the correction the
+    // second evaluation averages about 1.4 per wheel (20.6 in all on this path).
+    let terrain = Counting::new(Waves::oracle());
+    let mut settler = rocky7_disc();
+    let poses = path();
+    let mut previous = settler.settle(&terrain, poses[0], None, &[]).unwrap();
+    terrain.take();
+    let (mut samples, mut evaluations) = (0, 0);
+    for pose in &poses[1..] {
+        previous = settler
+            .settle(&terrain, *pose, Some(&previous), &[])
+            .unwrap();
+        samples += terrain.take();
+        evaluations += settler.last_evaluations();
+    }
+    let settles = (poses.len() - 1) as f64;
+    let mean = samples as f64 / settles;
+    assert!(
+        evaluations as f64 / settles <= 2.1,
+        "{evaluations} evaluations"
+    );
+    assert!(mean <= 19.0, "{mean} terrain samples per warm settle");
+}
+
+#[test]
 fn on_a_plane_each_rim_search_takes_one_terrain_sample() {
     // The rim search starts at the rim point lowest with respect to the last known tangent
     // plane, which on a plane is the contact itself: one sample per wheel and evaluation.
