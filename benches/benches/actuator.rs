@@ -8,14 +8,16 @@ use std::hint::black_box;
 
 fn bench_model(c: &mut Criterion, name: &str, mut model: Actuation) {
     model.reset(BodyVelocity::new(0.5, 0.0)).unwrap();
-    let attitude = Attitude::new(0.05, -0.1);
     let mut k = 0_u32;
     c.bench_function(name, |b| {
         b.iter(|| {
-            // A slowly varying command keeps the steering and drive lags busy.
+            // A slowly varying command keeps the steering and drive lags busy, and the attitude
+            // changes every step as it does on rough terrain (no cached slip).
             k = k.wrapping_add(1);
-            let omega = 0.5 * f64::from(k % 64) / 64.0;
+            let phase = f64::from(k % 64) / 64.0;
+            let omega = 0.5 * phase;
             let command = BodyVelocity::new(0.5, omega);
+            let attitude = Attitude::new(0.05 + 0.02 * phase, -0.1 + 0.03 * phase);
             black_box(
                 model
                     .step(black_box(0.01), black_box(command), attitude)

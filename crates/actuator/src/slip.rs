@@ -148,8 +148,15 @@ impl SlipModel for Slip {
             Self::None => 0.0,
             Self::Constant(s) => *s,
             Self::Slope { k, n, c } => {
-                let alpha_deg = attitude.slope_angle().to_degrees();
-                k * 1e-3 * alpha_deg.abs().powf(*n) + c
+                let alpha_deg = attitude.slope_angle().to_degrees().abs();
+                // Whole exponents (the usual n = 1 or 2) by multiplication, not libm's pow.
+                let whole = *n as i32;
+                let power = if f64::from(whole) == *n && (0..=8).contains(&whole) {
+                    alpha_deg.powi(whole)
+                } else {
+                    alpha_deg.powf(*n)
+                };
+                k * 1e-3 * power + c
             }
             Self::Table(t) => t.eval(attitude.slope_angle()),
         }

@@ -50,9 +50,17 @@ impl Attitude {
     /// α = atan2(√(sin²θ cos²φ + sin²φ), cos θ cos φ); for small angles α ≈ √(φ² + θ²).
     #[must_use]
     pub fn slope_angle(self) -> f64 {
-        let (sr, cr) = self.roll.sin_cos();
-        let (sp, cp) = self.pitch.sin_cos();
-        let horizontal = (sp * cr).hypot(sr);
-        horizontal.atan2(cp * cr)
+        // Inline trigonometry (it runs once per simulation step under slope-dependent slip);
+        // both components are at most 1, so the plain square root cannot overflow.
+        let (sr, cr) = roughtraj_fastmath::sin_cos(self.roll);
+        let (sp, cp) = roughtraj_fastmath::sin_cos(self.pitch);
+        let (hx, up) = (sp * cr, cp * cr);
+        let horizontal = (hx * hx + sr * sr).sqrt();
+        if up > 0.0 {
+            // Body z above the horizon (|α| < 90°): atan of the ratio, in [0, π/2).
+            roughtraj_fastmath::atan(horizontal / up)
+        } else {
+            horizontal.atan2(up)
+        }
     }
 }

@@ -17,6 +17,24 @@ fn slope_angle_is_the_tilt_of_body_z() {
 }
 
 #[test]
+fn slope_angle_matches_the_tilt_of_body_z_at_any_attitude() {
+    // Independent: the angle between body z = R·e_z and world z, by acos of their dot product
+    // (well conditioned away from 0 and π, which the sweep avoids by its offsets).
+    for i in 0..=120 {
+        for j in 0..=120 {
+            let roll = -3.0 + 6.0 * f64::from(i) / 120.0 + 1e-3;
+            let pitch = -3.0 + 6.0 * f64::from(j) / 120.0 + 2e-3;
+            let expected = (roll.cos() * pitch.cos()).clamp(-1.0, 1.0).acos();
+            let alpha = Attitude::new(roll, pitch).slope_angle();
+            assert!(
+                (alpha - expected).abs() < 1e-9,
+                "roll {roll}, pitch {pitch}: {alpha} vs {expected}"
+            );
+        }
+    }
+}
+
+#[test]
 fn parametric_slope_slip_follows_its_formula() {
     let slip = Slip::slope(1.0, 2.0, 0.1).unwrap();
     // 10° of pitch: 1e-3 · 10² + 0.1 = 0.2.
