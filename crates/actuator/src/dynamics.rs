@@ -42,7 +42,8 @@ pub trait Actuator: Clone + Send + Sync + std::fmt::Debug {
 
 #[inline]
 fn check_step(dt_s: f64, command: f64) -> Result<(), ActuatorError> {
-    if !(dt_s > 0.0 && dt_s.is_finite()) {
+    // `< ∞` is `is_finite()` for a positive number, in one comparison.
+    if !(dt_s > 0.0 && dt_s < f64::INFINITY) {
         return Err(ActuatorError::InvalidTimeStep { dt_s });
     }
     if !command.is_finite() {
@@ -187,6 +188,13 @@ pub struct Delay {
     plan_exact: bool,
     plan_back: usize,
     plan_frac: f64,
+    /// Steady state: the buffer is full, every retained step has the planned length and the
+    /// delayed sample lies within it. While the step length repeats, a step then only writes
+    /// the newest slot and reads at `read`, which advances with `head`.
+    steady: bool,
+    /// Slot of the sample `plan_back` steps back from the newest (valid while `steady` and
+    /// `plan_back < capacity`).
+    read: usize,
     output: f64,
 }
 
@@ -229,6 +237,8 @@ impl Delay {
             plan_exact: false,
             plan_back: 0,
             plan_frac: 0.0,
+            steady: false,
+            read: 0,
             output: 0.0,
         })
     }
@@ -332,12 +342,76 @@ impl Delay {
     /// One step for validated inputs: record the command, read the delayed value.
     #[inline(always)]
     fn advance(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        if self.steady && dt_s.to_bits() == self.plan_dt_bits {
+            self.output = self.advance_steady(command);
+            return Ok(self.output);
+        }
+        self.steady = false;
         self.push(dt_s, command);
         self.output = match self.read_uniform(dt_s) {
             Some(value) => value,
             None => self.read(dt_s)?,
         };
+        self.update_steady();
         Ok(self.output)
+    }
+
+    /// [`Delay::advance`] in steady state with the planned step length: exactly what `push`
+    /// and `read_uniform` do there (the buffer stays full, the run of equal steps stays the
+    /// whole buffer, the oldest entry becomes the tail), with the read slot moving along.
+    /// Every index is below the capacity by construction (`head` and `read` wrap).
+    #[inline(always)]
+    fn advance_steady(&mut self, command: f64) -> f64 {
+        let cap = self.samples.len();
+        let next = if self.head + 1 >= cap {
+            0
+        } else {
+            self.head + 1
+        };
+        let read = if self.read + 1 >= cap {
+            0
+        } else {
+            self.read + 1
+        };
+        let j = self.plan_back;
+        // The slot just older than the new `read` (used only when retained, j + 1 < cap).
+        let older_slot = self.read;
+        let entry = (f64::from_bits(self.plan_dt_bits), command);
+        self.tail_value = std::mem::replace(&mut self.samples[next], entry).1;
+        self.evicted = true;
+        self.head = next;
+        self.read = read;
+        let newer = if j < cap {
+            self.samples[read].1
+        } else {
+            self.tail_value
+        };
+        if self.plan_exact {
+            return newer;
+        }
+        let older = if j + 1 < cap {
+            self.samples[older_slot].1
+        } else {
+            self.tail_value
+        };
+        newer + self.plan_frac * (older - newer)
+    }
+
+    /// Whether the next step with the planned length can take [`Delay::advance_steady`].
+    #[inline(always)]
+    fn update_steady(&mut self) {
+        let cap = self.samples.len();
+        let j = self.plan_back;
+        self.steady = self.len == cap
+            && self.uniform_run == cap
+            && if self.plan_exact { j <= cap } else { j < cap };
+        if self.steady && j < cap {
+            self.read = if j <= self.head {
+                self.head - j
+            } else {
+                self.head + cap - j
+            };
+        }
     }
 
     /// The delayed value: walk back from the newest sample accumulating ages.
@@ -390,6 +464,7 @@ impl Actuator for Delay {
         self.tail_value = value;
         self.evicted = false;
         self.uniform_run = 0;
+        self.steady = false;
         self.output = value;
     }
     fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
@@ -614,7 +689,10 @@ impl<A: Actuator, B: Actuator> Actuator for Chain<A, B> {
 }
 
 /// One stage of a [`Dynamics`] pipeline: the built-in models as one type.
+// An explicit tag byte: the default layout hides the tag in the delay buffer's capacity, and
+// every step tests each stage's kind, which then costs a handful of instructions instead of one.
 #[derive(Debug, Clone, PartialEq)]
+#[repr(u8)]
 pub enum Stage {
     /// See [`Ideal`].
     Ideal(Ideal),

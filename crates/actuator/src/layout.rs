@@ -225,7 +225,7 @@ impl WheelLayout {
     ///
     /// The angle is atan2(vy, vx) folded into (−π/2, π/2] with a negative speed when the wheel
     /// rolls backwards, i.e. atan(vy/vx) with the sign of vx on the speed; vx = 0 gives π/2
-    /// with the sign of vy. atan is evaluated inline (fdlibm's method, ~1 ulp).
+    /// with the sign of vy. atan is evaluated inline (fdlibm's method with a single division, ~1 ulp).
     #[inline]
     pub(crate) fn steer_demand(vx: f64, vy: f64) -> (f64, f64) {
         if vx == 0.0 && vy == 0.0 {
@@ -240,7 +240,7 @@ impl WheelLayout {
             // the wheel rolls forward at +90° (as the atan2 formulation decides).
             return (magnitude, FRAC_PI_2);
         }
-        let angle = roughtraj_fastmath::atan(vy / vx);
+        let angle = roughtraj_fastmath::atan_div(vy, vx);
         let speed = if vx > 0.0 { magnitude } else { -magnitude };
         // |vy/vx| huge: atan rounds to −π/2, outside the range. Rolling backwards (vx < 0 < vy,
         // beyond the ratio above) atan2 − π gives the double just above −π/2; rolling forwards
@@ -321,13 +321,32 @@ impl WheelLayout {
     #[inline(always)]
     pub(crate) fn accumulate(w: &Wheel, s: f64, c: f64, sn: f64, r1: &mut f64, r2: &mut f64) {
         if w.steered {
-            let (bx, by) = (s * c, s * sn);
-            *r1 += bx;
-            *r2 += -w.y_m * bx + w.x_m * by;
+            Self::accumulate_steered(w, s, c, sn, r1, r2);
         } else {
-            *r1 += s;
-            *r2 -= w.y_m * s;
+            Self::accumulate_fixed(w, s, r1, r2);
         }
+    }
+
+    /// [`WheelLayout::accumulate`] for a steered wheel.
+    #[inline(always)]
+    pub(crate) fn accumulate_steered(
+        w: &Wheel,
+        s: f64,
+        c: f64,
+        sn: f64,
+        r1: &mut f64,
+        r2: &mut f64,
+    ) {
+        let (bx, by) = (s * c, s * sn);
+        *r1 += bx;
+        *r2 += -w.y_m * bx + w.x_m * by;
+    }
+
+    /// [`WheelLayout::accumulate`] for a fixed wheel.
+    #[inline(always)]
+    pub(crate) fn accumulate_fixed(w: &Wheel, s: f64, r1: &mut f64, r2: &mut f64) {
+        *r1 += s;
+        *r2 -= w.y_m * s;
     }
 
     /// (v, ω) = N⁻¹ r, the least-squares body velocity.

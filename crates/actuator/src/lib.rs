@@ -31,7 +31,10 @@
 //! per simulation step): the steering angles' atan and sin/cos are evaluated inline (within about
 //! one ulp of libm), a steering angle that did not change costs no trigonometry and one at its
 //! demanded value takes (cos δ, sin δ) from the contact velocity, an identity model skips the
-//! inverse solve, and the slip fraction is reused while the attitude repeats.
+//! inverse solve, the slip fraction is reused while the attitude repeats, and a delay line whose
+//! buffer is full of equal steps costs one write and one read per step. Angles within ±π/4 (the
+//! usual steering angles and attitudes) take sin/cos without argument reduction, and atan(y/x)
+//! is reduced with a single division.
 //!
 //! Settings files use the serde types [`Rocky7Actuation`], [`ActuationSpec`], [`DynamicsSpec`],
 //! [`StageSpec`] and [`SlipSpec`] (all `deny_unknown_fields`), validated into models with typed

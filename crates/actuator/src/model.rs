@@ -5,7 +5,6 @@ use crate::slip::clip_slip;
 use crate::{
     Actuator, ActuatorError, Attitude, BodyVelocity, Dynamics, Slip, SlipModel, WheelLayout,
 };
-use roughtraj_fastmath as fastmath;
 
 /// The whole command → achieved-velocity model of a vehicle. Users may implement it.
 ///
@@ -78,6 +77,8 @@ pub struct Actuation<A: Actuator = Dynamics, S: SlipModel = Slip> {
     wheels: Vec<WheelState<A>>,
     slip: S,
     identity: bool,
+    /// `slip.is_none()`: the kept fraction is 1 at every attitude.
+    no_slip: bool,
     /// Achieved velocity of the last step (None after a reset); its residual is computed on
     /// demand from the wheel state, which the step leaves as it was solved from.
     last: Option<BodyVelocity>,
@@ -105,9 +106,10 @@ impl<A: Actuator, S: SlipModel> Actuation<A, S> {
     /// steered wheel, and `slip`; reset to rest (v = ω = 0).
     #[must_use]
     pub fn new(layout: WheelLayout, drive: A, steer: A, slip: S) -> Self {
+        let no_slip = slip.is_none();
         let identity = drive.is_identity()
             && (steer.is_identity() || layout.wheels().iter().all(|w| !w.steered))
-            && slip.is_none();
+            && no_slip;
         let wheels = layout
             .wheels()
             .iter()
@@ -126,6 +128,7 @@ impl<A: Actuator, S: SlipModel> Actuation<A, S> {
             wheels,
             slip,
             identity,
+            no_slip,
             last: None,
             slip_cache: None,
         };
@@ -200,7 +203,7 @@ impl<A: Actuator, S: SlipModel> Actuation<A, S> {
                 None => 0.0,
             };
             state.steer_rad = angle;
-            (state.sin_steer, state.cos_steer) = fastmath::sin_cos(angle);
+            (state.sin_steer, state.cos_steer) = roughtraj_fastmath::sin_cos_quarter(angle);
         }
         self.last = None;
     }
@@ -241,7 +244,9 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
         command: BodyVelocity,
         attitude: Attitude,
     ) -> Result<BodyVelocity, ActuatorError> {
-        if !(dt > 0.0 && dt.is_finite()) {
+        // `dt < ∞` rather than `is_finite()`: the same test (NaN fails both comparisons) in two
+        // instructions.
+        if !(dt > 0.0 && dt < f64::INFINITY) {
             return Err(ActuatorError::InvalidTimeStep { dt_s: dt });
         }
         check_velocity(command)?;
@@ -251,7 +256,11 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                 pitch_rad: attitude.pitch,
             });
         }
-        let keep = self.keep_fraction(attitude)?;
+        let keep = if self.no_slip {
+            1.0
+        } else {
+            self.keep_fraction(attitude)?
+        };
         let BodyVelocity { v, omega } = command;
         // dt and the command are validated above; wheel demands derived from them are finite
         // (an overflow to infinity surfaces as a non-finite inverse solution). The right-hand
@@ -262,7 +271,8 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
             let vx = v - omega * w.y_m;
             let Some(steer) = &mut state.steer else {
                 state.speed_mps = keep * state.drive.step_unchecked(dt, vx)?;
-                WheelLayout::accumulate(w, state.speed_mps, 1.0, 0.0, &mut r1, &mut r2);
+                // (The wheel has no steering actuator exactly when it is not steered.)
+                WheelLayout::accumulate_fixed(w, state.speed_mps, &mut r1, &mut r2);
                 continue;
             };
             let vy = omega * w.x_m;
@@ -281,10 +291,10 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                         // velocity's direction, signed like the speed (no trigonometry).
                         (vy / speed, vx / speed)
                     } else {
-                        fastmath::sin_cos(angle)
+                        roughtraj_fastmath::sin_cos_quarter(angle)
                     };
             }
-            WheelLayout::accumulate(
+            WheelLayout::accumulate_steered(
                 w,
                 state.speed_mps,
                 state.cos_steer,

@@ -149,9 +149,12 @@ impl SlipModel for Slip {
             Self::Constant(s) => *s,
             Self::Slope { k, n, c } => {
                 let alpha_deg = attitude.slope_angle().to_degrees().abs();
-                // Whole exponents (the usual n = 1 or 2) by multiplication, not libm's pow.
+                // Whole exponents (the usual n = 1 or 2) by multiplication, not libm's pow;
+                // the common square first.
                 let whole = *n as i32;
-                let power = if f64::from(whole) == *n && (0..=8).contains(&whole) {
+                let power = if *n == 2.0 {
+                    alpha_deg * alpha_deg
+                } else if f64::from(whole) == *n && (0..=8).contains(&whole) {
                     alpha_deg.powi(whole)
                 } else {
                     alpha_deg.powf(*n)

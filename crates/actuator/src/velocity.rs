@@ -49,16 +49,17 @@ impl Attitude {
     /// Body z in world (yaw aside) is (sin θ cos φ, −sin φ, cos θ cos φ), so
     /// α = atan2(√(sin²θ cos²φ + sin²φ), cos θ cos φ); for small angles α ≈ √(φ² + θ²).
     #[must_use]
+    #[inline]
     pub fn slope_angle(self) -> f64 {
         // Inline trigonometry (it runs once per simulation step under slope-dependent slip);
         // both components are at most 1, so the plain square root cannot overflow.
-        let (sr, cr) = roughtraj_fastmath::sin_cos(self.roll);
-        let (sp, cp) = roughtraj_fastmath::sin_cos(self.pitch);
+        let (sr, cr) = roughtraj_fastmath::sin_cos_quarter(self.roll);
+        let (sp, cp) = roughtraj_fastmath::sin_cos_quarter(self.pitch);
         let (hx, up) = (sp * cr, cp * cr);
         let horizontal = (hx * hx + sr * sr).sqrt();
         if up > 0.0 {
             // Body z above the horizon (|α| < 90°): atan of the ratio, in [0, π/2).
-            roughtraj_fastmath::atan(horizontal / up)
+            roughtraj_fastmath::atan_div(horizontal, up)
         } else {
             horizontal.atan2(up)
         }

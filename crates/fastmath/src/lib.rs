@@ -4,7 +4,8 @@
 //! Both use the classic fdlibm argument reductions and minimax polynomials; non-finite or huge
 //! arguments fall back to std, so special values behave exactly as libm's. The accuracy is
 //! absolute for `sin_cos` (2.3e-16: heights and attitudes need absolute accuracy) and relative
-//! for `atan` (2.3e-16·|atan x|).
+//! for `atan` (2.3e-16·|atan x|). [`sin_cos_quarter`] and [`atan_div`] are shorter-latency
+//! variants for small angles and for atan(y/x) without forming the quotient.
 //!
 //! ```
 //! let (s, c) = roughtraj_fastmath::sin_cos(0.3);
@@ -12,6 +13,48 @@
 //! let a = roughtraj_fastmath::atan(-2.0);
 //! assert!((a - (-2.0_f64).atan()).abs() <= 2.3e-16 * a.abs());
 //! ```
+
+// sin y ≈ y + y³·(S1 + z·(S2 + … + z·S6)), z = y².
+const S1: f64 = -0.16666666666666632;
+const S2: f64 = 0.00833333333332249;
+const S3: f64 = -0.0001984126982985795;
+const S4: f64 = 2.7557313707070068e-06;
+const S5: f64 = -2.5050760253406863e-08;
+const S6: f64 = 1.58969099521155e-10;
+// cos y ≈ 1 − z/2 + z²·(C1 + z·(C2 + … + z·C6)).
+const C1: f64 = 0.0416666666666666;
+const C2: f64 = -0.001388888888887411;
+const C3: f64 = 2.480158728947673e-05;
+const C4: f64 = -2.7557314351390663e-07;
+const C5: f64 = 2.087572321298175e-09;
+const C6: f64 = -1.1359647557788195e-11;
+
+// atan of the breakpoints 1/2, 1, 3/2, ∞, split into high and low parts.
+const ATAN_HI: [f64; 4] = [
+    4.636_476_090_008_061e-1,
+    std::f64::consts::FRAC_PI_4,
+    9.827_937_232_473_29e-1,
+    std::f64::consts::FRAC_PI_2,
+];
+const ATAN_LO: [f64; 4] = [
+    2.269_877_745_296_168_7e-17,
+    3.061_616_997_868_383e-17,
+    1.390_331_103_123_099_8e-17,
+    6.123_233_995_736_766e-17,
+];
+const ATAN_T: [f64; 11] = [
+    3.333_333_333_333_293e-1,
+    -1.999_999_999_987_648_3e-1,
+    1.428_571_427_250_346_6e-1,
+    -1.111_111_040_546_235_6e-1,
+    9.090_887_133_436_507e-2,
+    -7.691_876_205_044_83e-2,
+    6.661_073_137_387_531e-2,
+    -5.833_570_133_790_573e-2,
+    4.976_877_994_615_932e-2,
+    -3.653_157_274_421_691_6e-2,
+    1.628_582_011_536_578_2e-2,
+];
 
 /// Largest |x| taken by the inline reduction of [`sin_cos`]; beyond it, libm.
 const SIN_COS_INLINE_MAX: f64 = 1.0e5;
@@ -37,20 +80,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     const P2T: f64 = f64::from_bits(0x3BA3_198A_2E03_7073);
     // Adding and subtracting 1.5·2⁵² rounds a |v| < 2⁵¹ to the nearest integer.
     const ROUND: f64 = 6_755_399_441_055_744.0;
-    // sin y ≈ y + y³·(S1 + z·(S2 + … + z·S6)), z = y².
-    const S1: f64 = -0.16666666666666632;
-    const S2: f64 = 0.00833333333332249;
-    const S3: f64 = -0.0001984126982985795;
-    const S4: f64 = 2.7557313707070068e-06;
-    const S5: f64 = -2.5050760253406863e-08;
-    const S6: f64 = 1.58969099521155e-10;
-    // cos y ≈ 1 − z/2 + z²·(C1 + z·(C2 + … + z·C6)).
-    const C1: f64 = 0.0416666666666666;
-    const C2: f64 = -0.001388888888887411;
-    const C3: f64 = 2.480158728947673e-05;
-    const C4: f64 = -2.7557314351390663e-07;
-    const C5: f64 = 2.087572321298175e-09;
-    const C6: f64 = -1.1359647557788195e-11;
+
     // One comparison that also sends NaN to libm (`x.is_nan() ||` costs a few % of a settle).
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(x.abs() <= SIN_COS_INLINE_MAX) {
@@ -74,32 +104,6 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// |t| ≤ 7/16 around the breakpoints 0, 1/2, 1, 3/2, ∞ and its 11-term odd polynomial.
 #[inline]
 pub fn atan(x: f64) -> f64 {
-    // atan of the breakpoints 1/2, 1, 3/2, ∞, split into high and low parts.
-    const HI: [f64; 4] = [
-        4.636_476_090_008_061e-1,
-        std::f64::consts::FRAC_PI_4,
-        9.827_937_232_473_29e-1,
-        std::f64::consts::FRAC_PI_2,
-    ];
-    const LO: [f64; 4] = [
-        2.269_877_745_296_168_7e-17,
-        3.061_616_997_868_383e-17,
-        1.390_331_103_123_099_8e-17,
-        6.123_233_995_736_766e-17,
-    ];
-    const T: [f64; 11] = [
-        3.333_333_333_333_293e-1,
-        -1.999_999_999_987_648_3e-1,
-        1.428_571_427_250_346_6e-1,
-        -1.111_111_040_546_235_6e-1,
-        9.090_887_133_436_507e-2,
-        -7.691_876_205_044_83e-2,
-        6.661_073_137_387_531e-2,
-        -5.833_570_133_790_573e-2,
-        4.976_877_994_615_932e-2,
-        -3.653_157_274_421_691_6e-2,
-        1.628_582_011_536_578_2e-2,
-    ];
     let a = x.abs();
     // NaN, and |x| ≥ 2⁶⁶ where atan x rounds to ±π/2: std.
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -125,15 +129,90 @@ pub fn atan(x: f64) -> f64 {
     };
     let z = t * t;
     let w = z * z;
-    let s1 = z * (T[0] + w * (T[2] + w * (T[4] + w * (T[6] + w * (T[8] + w * T[10])))));
-    let s2 = w * (T[1] + w * (T[3] + w * (T[5] + w * (T[7] + w * T[9]))));
-    match (HI.get(id), LO.get(id)) {
+    let s1 = z
+        * (ATAN_T[0]
+            + w * (ATAN_T[2]
+                + w * (ATAN_T[4] + w * (ATAN_T[6] + w * (ATAN_T[8] + w * ATAN_T[10])))));
+    let s2 = w * (ATAN_T[1] + w * (ATAN_T[3] + w * (ATAN_T[5] + w * (ATAN_T[7] + w * ATAN_T[9]))));
+    match (ATAN_HI.get(id), ATAN_LO.get(id)) {
         (Some(&hi), Some(&lo)) => {
             let r = hi - ((t * (s1 + s2) - lo) - t);
             if x < 0.0 { -r } else { r }
         }
         _ => t - t * (s1 + s2),
     }
+}
+
+/// [`sin_cos`] with a shorter chain of dependent operations for |x| ≤ π/4 (steering angles,
+/// roll and pitch almost always are): no argument reduction, and the same fdlibm polynomials
+/// evaluated in Estrin's scheme (z, z², z⁴ alongside the coefficient pairs) instead of Horner's.
+/// Within 2.3e-16 of libm's (absolute); beyond ±π/4, and for NaN, [`sin_cos`].
+#[inline(always)]
+pub fn sin_cos_quarter(x: f64) -> (f64, f64) {
+    // One comparison that also sends NaN to the general routine.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if !(x.abs() <= std::f64::consts::FRAC_PI_4) {
+        return sin_cos(x);
+    }
+    let z = x * x;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let ps = (S1 + z * S2) + z2 * (S3 + z * S4) + z4 * (S5 + z * S6);
+    let pc = (C1 + z * C2) + z2 * (C3 + z * C4) + z4 * (C5 + z * C6);
+    (x + (x * z) * ps, (1.0 - 0.5 * z) + z2 * pc)
+}
+
+/// `atan(y / x)` (rad, in [−π/2, π/2]) for x ≠ 0, within about one ulp, with a single
+/// division: fdlibm's reduction around the breakpoints 0, 1/2, 1, 3/2, ∞ of a = |y/x| is
+/// written in terms of |y| and |x| (e.g. t = (|y| − |x|)/(|y| + |x|) instead of
+/// (a − 1)/(a + 1)), so the quotient y/x is never formed first; its polynomial is evaluated in
+/// Estrin's scheme. Magnitudes beyond 1e300 or all below 1e-290 take
+/// [`atan`] of the quotient (so an infinite |y| gives ±π/2); NaN gives NaN.
+#[inline(always)]
+pub fn atan_div(y: f64, x: f64) -> f64 {
+    let (ay, ax) = (y.abs(), x.abs());
+    let larger = ay.max(ax);
+    if !(larger < 1e300 && larger > 1e-290) {
+        // Products below could overflow, or lose bits among subnormals: divide first.
+        return atan(y / x);
+    }
+    let (id, t) = if ay < 0.4375 * ax {
+        let t = y / x;
+        if ay < 7.450_580_596_923_828e-9 * ax {
+            // |y/x| < 2⁻²⁷: atan t = t to double precision.
+            return t;
+        }
+        return t - t * atan_series(t * t);
+    } else if ay < 1.1875 * ax {
+        if ay < 0.6875 * ax {
+            // (2a − 1)/(2 + a); 2|y| − |x| is exact here (Sterbenz).
+            (0, (2.0 * ay - ax) / (2.0 * ax + ay))
+        } else {
+            // (a − 1)/(a + 1); |y| − |x| is exact.
+            (1, (ay - ax) / (ay + ax))
+        }
+    } else if ay < 2.4375 * ax {
+        // (a − 1.5)/(1 + 1.5·a).
+        (2, (ay - 1.5 * ax) / (ax + 1.5 * ay))
+    } else {
+        // −1/a (also |y| = ∞, and NaN, which propagates).
+        (3, -ax / ay)
+    };
+    let (hi, lo) = (ATAN_HI[id], ATAN_LO[id]);
+    let r = hi - ((t * atan_series(t * t) - lo) - t);
+    if (y < 0.0) != (x < 0.0) { -r } else { r }
+}
+
+/// T0·z + T1·z² + … + T10·z¹¹ in Estrin's scheme.
+#[inline(always)]
+fn atan_series(z: f64) -> f64 {
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    let q0 = (ATAN_T[0] + z * ATAN_T[1]) + z2 * (ATAN_T[2] + z * ATAN_T[3]);
+    let q1 = (ATAN_T[4] + z * ATAN_T[5]) + z2 * (ATAN_T[6] + z * ATAN_T[7]);
+    let q2 = (ATAN_T[8] + z * ATAN_T[9]) + z2 * ATAN_T[10];
+    z * ((q0 + z4 * q1) + z8 * q2)
 }
 
 #[cfg(test)]
@@ -308,5 +387,92 @@ mod atan_tests {
             let (a, b) = (atan(x), x.atan());
             prop_assert!((a - b).abs() <= 2.3e-16 * b.abs());
         }
+    }
+}
+
+#[cfg(test)]
+mod quarter_tests {
+    use super::{atan_div, sin_cos_quarter as sin_cos};
+
+    #[test]
+    fn atan_div_matches_libm_atan2_in_every_reduction_interval() {
+        // Ratios from 1e-12 to 1e12 (every interval and its boundaries), all sign combinations,
+        // against libm's atan2 folded to atan(y/x) (atan2 sees the exact quotient, as we do).
+        let n = 20_000;
+        for i in 0..=n {
+            let a = 10f64.powf(-12.0 + 24.0 * f64::from(i) / f64::from(n));
+            for (y, x) in [(a, 1.0), (-a, 1.0), (a, -1.0), (-a, -1.0), (0.37 * a, 0.37)] {
+                let r = atan_div(y, x);
+                let want = if x > 0.0 { y.atan2(x) } else { (-y).atan2(-x) };
+                assert!(
+                    (r - want).abs() <= 2.3e-16 * want.abs(),
+                    "atan({y}/{x}): {r} vs {want}"
+                );
+            }
+        }
+        for b in [0.4375, 0.6875, 1.1875, 2.4375, 7.450_580_596_923_828e-9] {
+            for y in [b, b * (1.0 + f64::EPSILON), b * (1.0 - f64::EPSILON)] {
+                let (r, want) = (atan_div(y, 1.0), y.atan());
+                assert!(
+                    (r - want).abs() <= 2.3e-16 * want,
+                    "atan({y}): {r} vs {want}"
+                );
+            }
+        }
+        assert_eq!(atan_div(0.0, 1.0), 0.0);
+        assert_eq!(atan_div(1e300, 1e-300), std::f64::consts::FRAC_PI_2);
+        assert_eq!(atan_div(-1e300, 1e-300), -std::f64::consts::FRAC_PI_2);
+        assert_eq!(atan_div(f64::INFINITY, 2.0), std::f64::consts::FRAC_PI_2);
+        assert!(atan_div(f64::NAN, 1.0).is_nan() && atan_div(1.0, f64::NAN).is_nan());
+        for (y, x) in [
+            (1e305, 2e305),
+            (-3e-300, 1e-300),
+            (1e-320, 3e-320),
+            (5.0, 1e-310),
+        ] {
+            let (r, want) = (atan_div(y, x), y.atan2(x));
+            assert!(
+                (r - want).abs() <= 2.3e-16 * want.abs(),
+                "atan({y}/{x}): {r} vs {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn matches_libm_to_one_ulp_of_one_on_and_beyond_the_quarter_turn() {
+        // Dense over ±π/2 (both branches, and the boundary), then a few far and special values.
+        let n = 200_000;
+        for i in -n..=n {
+            let x = std::f64::consts::FRAC_PI_2 * f64::from(i) / f64::from(n);
+            let (s, c) = sin_cos(x);
+            assert!(
+                (s - x.sin()).abs() <= 2.3e-16,
+                "sin {x}: {s} vs {}",
+                x.sin()
+            );
+            assert!(
+                (c - x.cos()).abs() <= 2.3e-16,
+                "cos {x}: {c} vs {}",
+                x.cos()
+            );
+        }
+        for x in [
+            std::f64::consts::FRAC_PI_4,
+            -std::f64::consts::FRAC_PI_4,
+            1e-300,
+            -0.0,
+            0.0,
+            12.5,
+            -3.0,
+        ] {
+            let (s, c) = sin_cos(x);
+            assert!(
+                (s - x.sin()).abs() <= 2.3e-16 && (c - x.cos()).abs() <= 2.3e-16,
+                "{x}"
+            );
+        }
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        let (s, c) = sin_cos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
     }
 }

@@ -114,6 +114,30 @@ fn delay_with_varying_steps_shifts_a_ramp_exactly() {
 }
 
 #[test]
+fn delay_shifts_a_ramp_exactly_across_long_runs_of_equal_steps() {
+    // Runs long enough to fill the buffer with one step length (the steady state), switching
+    // between lengths that read whole steps back, interpolate, or reach past the oldest retained
+    // sample (7.5 ms and 50/7 ms with a buffer sized for 10 ms steps).
+    for delay in [0.05, 0.043] {
+        let mut d = Delay::new(delay, 0.01).unwrap();
+        d.reset(0.0);
+        let mut t = 0.0;
+        for dt in [0.01, 0.0075, 0.01, 0.05 / 7.0, 0.03, 0.01, 0.0075] {
+            for k in 0..40 {
+                t += dt;
+                let y = d.step(dt, t).unwrap();
+                if k >= 10 {
+                    assert!(
+                        (y - (t - delay)).abs() < 1e-12,
+                        "delay {delay}, dt {dt}, t = {t}: {y}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn delay_shorter_steps_than_sized_for_exhaust_the_history() {
     let mut d = Delay::new(0.1, 0.01).unwrap();
     d.reset(0.0);

@@ -267,11 +267,28 @@ fn close(a: f64, b: f64, scale: f64) -> bool {
 /// Runs both on the same commands; `dts` index into a few step lengths (repeats exercise the
 /// cached step-dependent constants), attitudes likewise (repeats exercise the slip cache).
 fn compare(variant: u8, v0: f64, w0: f64, steps: &[(f64, f64, usize, usize)]) {
-    const DTS: [f64; 3] = [0.01, 0.01, 0.004];
+    compare_with(
+        &settings(variant),
+        variant,
+        &[0.01, 0.01, 0.004],
+        v0,
+        w0,
+        steps,
+    );
+}
+
+/// [`compare`] for any settings and step lengths (`variant` only labels failures).
+fn compare_with(
+    s: &Rocky7Actuation,
+    variant: u8,
+    dts: &[f64],
+    v0: f64,
+    w0: f64,
+    steps: &[(f64, f64, usize, usize)],
+) {
     const ATTITUDES: [(f64, f64); 3] = [(0.05, -0.1), (0.05, -0.1), (-0.2, 0.15)];
-    let s = settings(variant);
-    let mut model = Actuation::rocky7(&s).unwrap();
-    let mut reference = Reference::new(&s);
+    let mut model = Actuation::rocky7(s).unwrap();
+    let mut reference = Reference::new(s);
     assert_eq!(model.is_identity(), reference.identity, "variant {variant}");
     model.reset(BodyVelocity::new(v0, w0)).unwrap();
     reference.reset(BodyVelocity::new(v0, w0));
@@ -279,7 +296,7 @@ fn compare(variant: u8, v0: f64, w0: f64, steps: &[(f64, f64, usize, usize)]) {
     for (k, &(v, omega, dt, att)) in steps.iter().enumerate() {
         let (roll, pitch) = ATTITUDES[att];
         let (dt, attitude, command) = (
-            DTS[dt],
+            dts[dt],
             Attitude::new(roll, pitch),
             BodyVelocity::new(v, omega),
         );
@@ -367,5 +384,43 @@ fn stopping_reversing_and_zero_crossings_match_the_reference() {
     for variant in 0..6 {
         compare(variant, 0.0, 0.0, &steps);
         compare(variant, -0.3, 0.2, &steps);
+    }
+}
+
+#[test]
+fn long_runs_of_equal_steps_match_the_reference_at_every_delay_position() {
+    // Long runs of one step length fill the delay lines (their steady state), then the step
+    // length changes and returns. With a 50 ms delay and a 10 ms minimum step the buffer holds
+    // 7 samples: 10 ms reads 5 steps back, 7.5 ms interpolates between the oldest retained
+    // sample and the evicted one, 50/7 ms reads exactly the evicted one, 30 ms interpolates
+    // 1 to 2 steps back; a 43 ms delay interpolates at every step length.
+    let dts = [0.01, 0.0075, 0.05 / 7.0, 0.03];
+    let mut steps = Vec::new();
+    for (run, &dt) in [0_usize, 1, 0, 2, 3, 0, 2, 1].iter().enumerate() {
+        for k in 0..30_u32 {
+            let phase = f64::from((k + 7 * u32::try_from(run).unwrap()) % 16) / 16.0;
+            steps.push((0.4 - 0.6 * phase, 0.8 * phase - 0.3, dt, k as usize % 3));
+        }
+    }
+    for delay_s in [0.05, 0.043] {
+        let s = Rocky7Actuation {
+            delay_s,
+            min_dt_s: 0.01,
+            slip: SlipSpec::Slope {
+                k: 1.0,
+                n: 2.0,
+                c: 0.1,
+            },
+            ..Default::default()
+        };
+        compare_with(&s, 6, &dts, 0.2, -0.1, &steps);
+        let s = Rocky7Actuation {
+            delay_s,
+            min_dt_s: 0.01,
+            drive_tau_s: 0.0,
+            steer_tau_s: 0.0,
+            ..Default::default()
+        };
+        compare_with(&s, 7, &dts, 0.2, -0.1, &steps);
     }
 }
