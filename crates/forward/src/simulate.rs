@@ -317,6 +317,20 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         self.run(terrain, start, controls, steps, &mut |_| {})
     }
 
+    /// Simulates and hands every sample (the start included) to `sink` as it is computed;
+    /// returns the terminal state. Allocation-free per step: a caller that keeps its own buffer
+    /// records trajectories without allocating.
+    pub fn simulate_with<T: Terrain + ?Sized, C: Controls>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        controls: &C,
+        steps: Option<usize>,
+        sink: &mut dyn FnMut(&VehicleState),
+    ) -> Result<VehicleState, ForwardError> {
+        self.run(terrain, start, controls, steps, sink)
+    }
+
     /// Simulates and records every step.
     pub fn simulate_trajectory<T: Terrain + ?Sized, C: Controls>(
         &mut self,

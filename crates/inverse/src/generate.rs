@@ -11,7 +11,7 @@ use roughtraj_terrain::{Plane, Terrain};
 
 use crate::goal::{Component, Constraints, Goal, TerminalError, Tolerances};
 use crate::guess::flat_guess;
-use crate::problem::TrajectoryProblem;
+use crate::problem::{KnownEvaluation, TrajectoryProblem};
 
 /// How the commanded speed profile is parameterised in the 3D solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -25,6 +25,29 @@ pub enum SpeedFreedom {
     Tied,
     /// Always free d.
     Free,
+}
+
+/// How the 3D solve obtains its Jacobians. Every strategy evaluates the residuals with the full
+/// model, so all converge to the same tolerances; they differ in how many simulations the
+/// derivatives cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JacobianStrategy {
+    /// Forward differences of the full model at every iteration (the paper's method): n extra
+    /// simulations per iteration, quadratic convergence.
+    FiniteDifference,
+    /// Forward differences of the full model at the first iteration, then Broyden's rank-one
+    /// updates from each accepted step; exact again whenever the scaled residual fails to halve
+    /// or a step fails.
+    Broyden,
+    /// J(p) = S(p) + B: S the forward-difference Jacobian of the flat-terrain model with the
+    /// same actuation at p (a surrogate: no suspension to settle, ~20× cheaper per simulation),
+    /// B a Broyden-updated estimate of the terrain's contribution (the Jacobian of
+    /// r(p) − r_flat(p), zero at first): a structured secant method. Every full-model
+    /// simulation is then a Newton step; the full model is differentiated only when progress
+    /// stalls or a step fails. The default.
+    #[default]
+    SurrogateBroyden,
 }
 
 /// Settings of the generator.
@@ -60,6 +83,8 @@ pub struct GeneratorOptions {
     pub flat_max_step_m: Option<f64>,
     /// Skip the 3D solve (return the flat solution, driven on the terrain).
     pub flat_only: bool,
+    /// How the 3D solve obtains its Jacobians.
+    pub jacobian: JacobianStrategy,
 }
 
 impl GeneratorOptions {
@@ -88,6 +113,7 @@ impl Default for GeneratorOptions {
             flat_integrator: None,
             flat_max_step_m: None,
             flat_only: false,
+            jacobian: JacobianStrategy::default(),
         }
     }
 }
@@ -114,8 +140,14 @@ pub struct Stage {
     pub termination: Termination,
     /// Newton iterations (accepted steps).
     pub iterations: usize,
-    /// Forward simulations run.
+    /// Full-model forward simulations run (a known result reused is not counted).
     pub simulations: usize,
+    /// Jacobians by finite differences of the full model.
+    pub exact_jacobians: usize,
+    /// Jacobians by Broyden updates, or from the flat-terrain surrogate model.
+    pub approximate_jacobians: usize,
+    /// Simulations of the flat-terrain surrogate model (for its Jacobian).
+    pub surrogate_simulations: usize,
     /// Terminal error of the returned controls (achieved − goal).
     pub error: TerminalError,
     /// The controls (the best iterate when not converged).
@@ -373,6 +405,8 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             fd,
             iters,
             false,
+            None,
+            None,
         )?;
         Ok(stage)
     }
@@ -413,11 +447,28 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 best: Box::new(best),
             });
         }
-        let (flat_miss, flat_miss_error) = match self.drive(terrain, start, goal, &flat.controls) {
+        let o = self.options.clone();
+        let tie = match o.speed {
+            SpeedFreedom::Tied => true,
+            SpeedFreedom::Free => false,
+            SpeedFreedom::Auto => self.full.actuation().is_identity() && !o.constraints.v,
+        };
+        // The 3D solve's parameterisation of the flat solution (a free speed slope starts at
+        // the tied value): the same motion, so its drive is the 3D solve's first evaluation.
+        let controls = if tie || o.flat_only {
+            flat.controls
+        } else {
+            flat.controls
+                .with_speed_profile(SpeedProfile::Polynomial { degree: 1 })
+                .map_err(|source| InverseError::Start {
+                    stage: "3D",
+                    source: Box::new(source),
+                })?
+        };
+        let (flat_miss, flat_miss_error) = match self.drive(terrain, start, goal, &controls) {
             Ok(m) => (Some(m), None),
             Err(e) => (None, Some(e.to_string())),
         };
-        let o = self.options.clone();
         let (stage, trajectory) = if o.flat_only {
             let mut s = flat.clone();
             s.error = flat_miss.as_ref().map_or(s.error, |m| m.error);
@@ -428,23 +479,20 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             };
             (s, flat_miss.as_ref().map(|m| m.trajectory.clone()))
         } else {
-            let tie = match o.speed {
-                SpeedFreedom::Tied => true,
-                SpeedFreedom::Free => false,
-                SpeedFreedom::Auto => self.full.actuation().is_identity() && !o.constraints.v,
-            };
-            let controls = if tie {
-                flat.controls
-            } else {
-                flat.controls
-                    .with_speed_profile(SpeedProfile::Polynomial { degree: 1 })
-                    .map_err(|source| InverseError::Start {
-                        stage: "3D",
-                        source: Box::new(source),
-                    })?
-            };
             let components: Vec<Component> = o.constraints.components().collect();
-            newton_stage(
+            let known = match (&flat_miss, self.full.step_count(&controls)) {
+                (Some(m), Ok(steps)) => m.trajectory.terminal().map(|state| {
+                    let mut p = [f64::NAN; roughtraj_forward::MAX_PARAMS];
+                    p[..controls.params().len()].copy_from_slice(controls.params());
+                    KnownEvaluation {
+                        p,
+                        steps,
+                        state: *state,
+                    }
+                }),
+                _ => None,
+            };
+            let (stage, trajectory) = newton_stage(
                 "3D",
                 &mut self.full,
                 terrain,
@@ -456,7 +504,10 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 o.fd_effect,
                 o.max_iterations,
                 true,
-            )?
+                Some(o.jacobian),
+                known,
+            )?;
+            (stage, trajectory)
         };
         let trajectory = match trajectory {
             Some(t) => t,
@@ -636,11 +687,13 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
     fd_effect: f64,
     max_iterations: usize,
     record: bool,
+    jacobian: Option<JacobianStrategy>,
+    known: Option<KnownEvaluation>,
 ) -> Result<(Stage, Option<Trajectory>), InverseError> {
     let n = controls.params().len();
     let m = components.len();
     let tol: Vec<f64> = components.iter().map(|c| tolerances.of(*c)).collect();
-    let mut options = roughtraj_newton::SolverOptions::new(tol);
+    let mut options = roughtraj_newton::SolverOptions::new(tol.clone());
     options.max_iterations = max_iterations;
     // Trust limit per step: the duration may change by at most 50% per step.
     let t0 = controls.duration();
@@ -655,10 +708,20 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
         start,
         goal,
         components,
+        &tol,
         controls,
         fd_effect,
         min_duration,
-    );
+    )
+    .with_known(known);
+    problem = match jacobian {
+        None | Some(JacobianStrategy::FiniteDifference) => problem,
+        Some(JacobianStrategy::Broyden) => problem.with_broyden(),
+        Some(JacobianStrategy::SurrogateBroyden) => problem.with_surrogate(),
+    };
+    if record {
+        problem = problem.recording();
+    }
     let mut history: Vec<IterationSummary> = Vec::new();
     let has_xy = components.contains(&Component::X) && components.contains(&Component::Y);
     let ix = components.iter().position(|c| *c == Component::X);
@@ -697,7 +760,8 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
             });
         }
     };
-    // Re-evaluate at the returned point to get its terminal error.
+    // The terminal state at the returned point: the last residual evaluation's when it was
+    // there (and its recorded samples), else one more simulation.
     let mut controls = problem.controls;
     controls
         .set_params(&p)
@@ -705,33 +769,58 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
             stage,
             source: Box::new(source),
         })?;
-    let simulations = problem.evaluations + 1;
     let to_error = |source| InverseError::Start {
         stage,
         source: Box::new(source),
     };
-    let (end, trajectory) = if record {
-        let t = problem
-            .sim
-            .simulate_trajectory(terrain, start, &controls, None)
-            .map_err(to_error)?;
-        let end = t.terminal().copied().ok_or(InverseError::Solver {
-            stage,
-            message: "the final simulation recorded no samples".to_string(),
-        })?;
-        (end, Some(t))
-    } else {
-        let end = problem
-            .sim
-            .simulate_terminal(terrain, start, &controls, None)
-            .map_err(to_error)?;
-        (end, None)
+    let at_last = problem.last_params() == Some(&p[..]);
+    let reused = match (record, at_last) {
+        (true, true) => problem.take_recorded(&p).and_then(|samples| {
+            let end = samples.last().copied()?;
+            let suspension = problem.sim.settler().suspension();
+            Some((
+                end,
+                Some(Trajectory {
+                    samples,
+                    joint_names: suspension.joint_names().to_vec(),
+                    wheel_names: suspension.wheel_names().to_vec(),
+                }),
+            ))
+        }),
+        (false, true) => problem.last_state().map(|s| (*s, None)),
+        _ => None,
+    };
+    let (end, trajectory) = match reused {
+        Some(x) => x,
+        None if record => {
+            problem.evaluations += 1;
+            let t = problem
+                .sim
+                .simulate_trajectory(terrain, start, &controls, None)
+                .map_err(to_error)?;
+            let end = t.terminal().copied().ok_or(InverseError::Solver {
+                stage,
+                message: "the final simulation recorded no samples".to_string(),
+            })?;
+            (end, Some(t))
+        }
+        None => {
+            problem.evaluations += 1;
+            let end = problem
+                .sim
+                .simulate_terminal(terrain, start, &controls, None)
+                .map_err(to_error)?;
+            (end, None)
+        }
     };
     let error = TerminalError::between(&end, start.pose, goal);
     let stage = Stage {
         termination: report.termination,
         iterations: report.iterations,
-        simulations,
+        simulations: problem.evaluations,
+        exact_jacobians: problem.exact_jacobians,
+        approximate_jacobians: problem.approximate_jacobians,
+        surrogate_simulations: problem.surrogate_evaluations,
         error,
         controls,
         history,

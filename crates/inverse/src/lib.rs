@@ -54,8 +54,8 @@ mod guess;
 mod problem;
 
 pub use generate::{
-    FlatMiss, Generator, GeneratorOptions, InverseError, IterationSummary, Solution, SpeedFreedom,
-    Stage,
+    FlatMiss, Generator, GeneratorOptions, InverseError, IterationSummary, JacobianStrategy,
+    Solution, SpeedFreedom, Stage,
 };
 pub use goal::{Component, Constraints, Goal, TerminalError, Tolerances};
 pub use guess::{FlatGuess, arc_length_heuristic, flat_guess};

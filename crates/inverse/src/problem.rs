@@ -1,10 +1,12 @@
 //! The trajectory-generation problem as a nonlinear system for roughtraj-newton:
 //! residuals r(p) = terminal state(p) − goal over the constrained components, Jacobian by
-//! finite differences of the forward model (paper eq. 4) with the step count held fixed.
+//! finite differences of the forward model (paper eq. 4) with the step count held fixed, or by
+//! Broyden's rank-one updates between them.
 
 use roughtraj_actuator::ActuationModel;
 use roughtraj_forward::{
-    Controls, ForwardError, PolynomialControls, Simulator, StartState, VehicleState,
+    Controls, ForwardError, MAX_PARAMS, PolynomialControls, SimOptions, Simulator, StartState,
+    TerrainMode, VehicleState,
 };
 use roughtraj_newton::{JacobianMut, Problem};
 use roughtraj_suspension::Suspension;
@@ -15,6 +17,54 @@ use crate::goal::{Component, Goal, TerminalError};
 /// Largest number of constrained components.
 pub(crate) const MAX_CONSTRAINTS: usize = 5;
 
+/// A dense m×n Jacobian, column-major and packed (entry (i, j) at `j * m + i`).
+pub(crate) type JacobianBuffer = [f64; MAX_CONSTRAINTS * MAX_PARAMS];
+
+/// Broyden's updates are used only while they make progress: the largest scaled residual must
+/// shrink at least by this factor per accepted step (an exact Jacobian costs n + 1 simulations, an approximate one 1, so slow progress is still cheaper), else the next Jacobian is exact.
+const BROYDEN_CONTRACTION: f64 = 0.8;
+
+/// The last Jacobian handed to the solver, where it was taken, and the residuals there.
+#[derive(Debug, Clone, Copy)]
+struct Approximation {
+    jacobian: JacobianBuffer,
+    p: [f64; MAX_PARAMS],
+    r: [f64; MAX_CONSTRAINTS],
+}
+
+/// How the problem computes Jacobians.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Strategy {
+    /// Forward differences of the full model every time.
+    Exact,
+    /// Forward differences at the first call, then Broyden's rank-one updates from each
+    /// accepted step; exact again when progress stalls or a step fails.
+    Broyden,
+    /// J(p) = S(p) + B: S the forward-difference Jacobian of the flat-terrain model with the
+    /// same actuation (the same simulator with the terrain switched off: no suspension, ~100×
+    /// cheaper), B a Broyden-updated estimate of the Jacobian of the difference
+    /// d(p) = r(p) − r_flat(p), i.e. of the terrain's effect alone (a structured secant
+    /// method). Exact (and B reset to J − S) when progress stalls.
+    Surrogate,
+}
+
+/// The surrogate strategy's state at the last Jacobian.
+#[derive(Debug, Clone, Copy)]
+struct Correction {
+    b: JacobianBuffer,
+    p: [f64; MAX_PARAMS],
+    d: [f64; MAX_CONSTRAINTS],
+    r: [f64; MAX_CONSTRAINTS],
+}
+
+/// A residual evaluation whose result is already known (the drive of the flat solution).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct KnownEvaluation {
+    pub p: [f64; MAX_PARAMS],
+    pub steps: usize,
+    pub state: VehicleState,
+}
+
 pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> {
     pub sim: &'a mut Simulator<S, A>,
     pub terrain: &'a T,
@@ -23,16 +73,35 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     pub components: [Component; MAX_CONSTRAINTS],
     pub n_components: usize,
     pub controls: PolynomialControls,
-    /// Finite-difference effect size: each probe changes the terminal heading (rad) or position
-    /// (m) by about this much.
     pub fd_effect: f64,
-    /// Smallest duration a trial point may have, s.
     pub min_duration: f64,
-    /// Step count of the last successful residual evaluation (held fixed while differentiating).
+    /// How Jacobians are obtained.
+    strategy: Strategy,
+    /// The surrogate strategy's secant correction, where it was taken.
+    correction: Option<Correction>,
+    /// Tolerances of the components, for the progress test.
+    tolerances: [f64; MAX_CONSTRAINTS],
+    /// The result of the first residual evaluation, if known beforehand.
+    known: Option<KnownEvaluation>,
+    approximation: Option<Approximation>,
+    exact_next: bool,
+    approximate_out: bool,
     steps: usize,
+    last_p: [f64; MAX_PARAMS],
     last_r: [f64; MAX_CONSTRAINTS],
     last_state: Option<VehicleState>,
+    /// Record the samples of every residual evaluation (not of finite-difference probes).
+    record: bool,
+    recorded: Vec<VehicleState>,
+    recorded_p: Option<[f64; MAX_PARAMS]>,
+    /// Forward simulations run.
     pub evaluations: usize,
+    /// Jacobians by finite differences of the full model.
+    pub exact_jacobians: usize,
+    /// Jacobians by a Broyden update or the surrogate strategy.
+    pub approximate_jacobians: usize,
+    /// Simulations of the flat-terrain surrogate.
+    pub surrogate_evaluations: usize,
 }
 
 impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProblem<'a, S, A, T> {
@@ -43,6 +112,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         start: &'a StartState,
         goal: &'a Goal,
         components: &[Component],
+        tolerances: &[f64],
         controls: PolynomialControls,
         fd_effect: f64,
         min_duration: f64,
@@ -50,6 +120,10 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         let mut c = [Component::X; MAX_CONSTRAINTS];
         let n_components = components.len().min(MAX_CONSTRAINTS);
         c[..n_components].copy_from_slice(&components[..n_components]);
+        let mut tol = [1.0; MAX_CONSTRAINTS];
+        for (t, v) in tol.iter_mut().zip(tolerances) {
+            *t = *v;
+        }
         Self {
             sim,
             terrain,
@@ -60,11 +134,66 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
             controls,
             fd_effect,
             min_duration,
+            strategy: Strategy::Exact,
+            correction: None,
+            tolerances: tol,
+            known: None,
+            approximation: None,
+            exact_next: false,
+            approximate_out: false,
             steps: 0,
+            last_p: [f64::NAN; MAX_PARAMS],
             last_r: [0.0; MAX_CONSTRAINTS],
             last_state: None,
+            record: false,
+            recorded: Vec::new(),
+            recorded_p: None,
             evaluations: 0,
+            exact_jacobians: 0,
+            approximate_jacobians: 0,
+            surrogate_evaluations: 0,
         }
+    }
+
+    /// Use Broyden updates between exact Jacobians (see [`Strategy::Broyden`]).
+    pub fn with_broyden(mut self) -> Self {
+        self.strategy = Strategy::Broyden;
+        self
+    }
+
+    /// Use the flat-terrain surrogate's Jacobian plus a secant correction (see [`Strategy`]).
+    pub fn with_surrogate(mut self) -> Self {
+        self.strategy = Strategy::Surrogate;
+        self
+    }
+
+    /// The first residual evaluation at `known.p` takes `known.state` instead of simulating.
+    pub fn with_known(mut self, known: Option<KnownEvaluation>) -> Self {
+        self.known = known;
+        self
+    }
+
+    /// Record the samples of every residual evaluation.
+    pub fn recording(mut self) -> Self {
+        self.record = true;
+        self
+    }
+
+    /// The recorded samples if the last residual evaluation was at `p`.
+    pub fn take_recorded(&mut self, p: &[f64]) -> Option<Vec<VehicleState>> {
+        let at = self.recorded_p?;
+        (at.get(..p.len()) == Some(p)).then(|| std::mem::take(&mut self.recorded))
+    }
+
+    /// The parameters of the last residual evaluation.
+    pub fn last_params(&self) -> Option<&[f64]> {
+        let n = self.controls.params().len();
+        self.last_state.map(|_| &self.last_p[..n])
+    }
+
+    /// The terminal state of the last residual evaluation.
+    pub fn last_state(&self) -> Option<&VehicleState> {
+        self.last_state.as_ref()
     }
 
     fn evaluate(
@@ -72,16 +201,46 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         p: &[f64],
         steps: Option<usize>,
         r: &mut [f64],
+        record: bool,
     ) -> Result<(usize, VehicleState), ForwardError> {
-        self.evaluations += 1;
         self.controls.set_params(p)?;
         let n = match steps {
             Some(n) => n,
             None => self.sim.step_count(&self.controls)?,
         };
-        let state =
-            self.sim
-                .simulate_terminal(self.terrain, self.start, &self.controls, Some(n))?;
+        // Only a residual evaluation (steps: None) may take the known result.
+        let known = match steps {
+            None => self
+                .known
+                .take()
+                .filter(|k| k.steps == n && k.p.get(..p.len()) == Some(p)),
+            Some(_) => None,
+        };
+        let state = match known {
+            Some(k) => k.state,
+            None => {
+                self.evaluations += 1;
+                if record {
+                    self.recorded_p = None;
+                    self.recorded.clear();
+                    let buffer = &mut self.recorded;
+                    let state = self.sim.simulate_with(
+                        self.terrain,
+                        self.start,
+                        &self.controls,
+                        Some(n),
+                        &mut |s| buffer.push(*s),
+                    )?;
+                    let mut at = [f64::NAN; MAX_PARAMS];
+                    at[..p.len()].copy_from_slice(p);
+                    self.recorded_p = Some(at);
+                    state
+                } else {
+                    self.sim
+                        .simulate_terminal(self.terrain, self.start, &self.controls, Some(n))?
+                }
+            }
+        };
         let error = TerminalError::between(&state, self.start.pose, self.goal);
         for (ri, c) in r.iter_mut().zip(&self.components[..self.n_components]) {
             *ri = error.of(*c);
@@ -89,8 +248,6 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         Ok((n, state))
     }
 
-    /// Finite-difference step of parameter `j` at `p`: the change that moves the terminal
-    /// heading (for ω coefficients) or position (for v coefficients and t_f) by `fd_effect`.
     fn fd_step(&self, p: &[f64], j: usize) -> f64 {
         let t = self.controls.duration().max(1e-3);
         let omega_degree = self.controls.omega_degree();
@@ -106,6 +263,201 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         } as i32;
         // ∫₀ᵀ h t^k dt = h T^{k+1}/(k+1)
         self.fd_effect * (power + 1) as f64 / t.powi(power + 1)
+    }
+
+    /// Forward differences at `p` (the last evaluated point, residuals in `last_r`) into the
+    /// column-major m×n `out`; the step count is held at the last evaluation's.
+    fn finite_difference(
+        &mut self,
+        p: &[f64],
+        out: &mut [f64],
+        m: usize,
+    ) -> Result<(), ForwardError> {
+        let base = self.last_r;
+        let steps = self.steps;
+        let mut probe = [0.0; MAX_PARAMS];
+        let probe = &mut probe[..p.len()];
+        let mut r = [0.0; MAX_CONSTRAINTS];
+        for j in 0..p.len() {
+            let h = self.fd_step(p, j);
+            probe.copy_from_slice(p);
+            probe[j] += h;
+            // forward difference; if the probe leaves the map, try the other side
+            let result = match self.evaluate(probe, Some(steps), &mut r[..m], false) {
+                Ok(_) => Ok(h),
+                Err(first) => {
+                    probe[j] = p[j] - h;
+                    match self.evaluate(probe, Some(steps), &mut r[..m], false) {
+                        Ok(_) => Ok(-h),
+                        Err(_) => Err(first),
+                    }
+                }
+            };
+            let h = result?;
+            for i in 0..m {
+                if let Some(x) = out.get_mut(j * m + i) {
+                    *x = (r[i] - base[i]) / h;
+                }
+            }
+        }
+        // restore the controls to the evaluated point
+        self.controls.set_params(p)?;
+        Ok(())
+    }
+
+    fn scaled_size(&self, r: &[f64]) -> f64 {
+        r.iter()
+            .zip(&self.tolerances)
+            .fold(0.0, |acc, (r, t)| acc.max(r.abs() / t))
+    }
+
+    /// Broyden's ("good") update of the m×n matrix `b`, taken at `from`, to the point `p` with
+    /// the change `y` of the function it estimates the Jacobian of: B ← B + (y − B s) (D²s)ᵀ /
+    /// (sᵀ D² s) with s = p − from and D the inverse finite-difference steps (parameters scaled
+    /// to equal terminal effect, so the update is not dominated by the high-order coefficients'
+    /// units). None when the step is zero or the result not finite.
+    fn secant_update(
+        &self,
+        b: &JacobianBuffer,
+        from: &[f64; MAX_PARAMS],
+        p: &[f64],
+        y: &[f64],
+        m: usize,
+    ) -> Option<JacobianBuffer> {
+        let n = p.len();
+        let mut s = [0.0; MAX_PARAMS];
+        let mut ds = [0.0; MAX_PARAMS];
+        let mut denominator = 0.0;
+        for j in 0..n {
+            s[j] = p[j] - from[j];
+            let d = 1.0 / self.fd_step(p, j);
+            ds[j] = d * d * s[j];
+            denominator += s[j] * ds[j];
+        }
+        if !(denominator.is_finite() && denominator > 0.0) {
+            return None;
+        }
+        let mut updated = *b;
+        for (i, yi) in y.iter().enumerate().take(m) {
+            let predicted: f64 = (0..n).map(|j| b[j * m + i] * s[j]).sum();
+            let miss = yi - predicted;
+            for j in 0..n {
+                updated[j * m + i] += miss * ds[j] / denominator;
+            }
+        }
+        updated[..m * n]
+            .iter()
+            .all(|x| x.is_finite())
+            .then_some(updated)
+    }
+
+    /// Whether the last accepted step shrank the scaled residual enough to keep trusting an
+    /// approximate Jacobian (true when there is no previous point).
+    fn progressing(&self, previous_r: Option<&[f64; MAX_CONSTRAINTS]>) -> bool {
+        let m = self.n_components;
+        previous_r.is_none_or(|prev| {
+            self.scaled_size(&self.last_r[..m])
+                <= BROYDEN_CONTRACTION * self.scaled_size(&prev[..m])
+        })
+    }
+
+    /// The flat-terrain surrogate at `p` (the last evaluated point): its residuals and its
+    /// forward-difference Jacobian, with the step count of the last evaluation. The simulator
+    /// runs with the terrain switched off and is restored afterwards, whatever happens.
+    fn surrogate_at(
+        &mut self,
+        p: &[f64],
+        m: usize,
+    ) -> Result<([f64; MAX_CONSTRAINTS], JacobianBuffer), ForwardError> {
+        let options = *self.sim.options();
+        self.sim.set_options(SimOptions {
+            terrain_mode: TerrainMode::Flat,
+            ..options
+        })?;
+        let saved = (self.last_r, self.evaluations);
+        let result = (|| {
+            let mut r_flat = [0.0; MAX_CONSTRAINTS];
+            self.evaluate(p, Some(self.steps), &mut r_flat[..m], false)?;
+            self.last_r = r_flat;
+            let mut jacobian = [0.0; MAX_CONSTRAINTS * MAX_PARAMS];
+            self.finite_difference(p, &mut jacobian[..m * p.len()], m)?;
+            Ok((r_flat, jacobian))
+        })();
+        // Surrogate simulations are counted apart from the full model's.
+        self.surrogate_evaluations += self.evaluations - saved.1;
+        (self.last_r, self.evaluations) = saved;
+        self.sim.set_options(options)?;
+        self.controls.set_params(p)?;
+        result
+    }
+
+    fn exact(&mut self, p: &[f64], m: usize) -> Result<JacobianBuffer, ForwardError> {
+        self.exact_jacobians += 1;
+        let mut b = [0.0; MAX_CONSTRAINTS * MAX_PARAMS];
+        self.finite_difference(p, &mut b[..m * p.len()], m)?;
+        Ok(b)
+    }
+
+    /// The surrogate strategy's Jacobian at `p` (see [`Strategy::Surrogate`]) and whether it is
+    /// approximate.
+    fn surrogate_jacobian(
+        &mut self,
+        p: &[f64],
+        m: usize,
+        force_exact: bool,
+    ) -> Result<(JacobianBuffer, bool), ForwardError> {
+        let n = p.len();
+        let (r_flat, s) = self.surrogate_at(p, m)?;
+        let mut d = [0.0; MAX_CONSTRAINTS];
+        for i in 0..m {
+            d[i] = self.last_r[i] - r_flat[i];
+        }
+        let previous = self.correction;
+        let approximate = !force_exact && self.progressing(previous.as_ref().map(|c| &c.r));
+        let (jacobian, b) = if approximate {
+            let b = match &previous {
+                None => Some([0.0; MAX_CONSTRAINTS * MAX_PARAMS]),
+                Some(c) => {
+                    let mut y = [0.0; MAX_CONSTRAINTS];
+                    for i in 0..m {
+                        y[i] = d[i] - c.d[i];
+                    }
+                    self.secant_update(&c.b, &c.p, p, &y[..m], m)
+                }
+            };
+            match b {
+                Some(b) => {
+                    let mut j = s;
+                    for (x, c) in j[..m * n].iter_mut().zip(&b[..m * n]) {
+                        *x += c;
+                    }
+                    (Some(j), b)
+                }
+                None => (None, [0.0; MAX_CONSTRAINTS * MAX_PARAMS]),
+            }
+        } else {
+            (None, [0.0; MAX_CONSTRAINTS * MAX_PARAMS])
+        };
+        let (jacobian, b, approximate) = match jacobian {
+            Some(j) => (j, b, true),
+            None => {
+                let j = self.exact(p, m)?;
+                let mut b = j;
+                for (x, s) in b[..m * n].iter_mut().zip(&s[..m * n]) {
+                    *x -= s;
+                }
+                (j, b, false)
+            }
+        };
+        let mut at = [0.0; MAX_PARAMS];
+        at[..n].copy_from_slice(p);
+        self.correction = Some(Correction {
+            b,
+            p: at,
+            d,
+            r: self.last_r,
+        });
+        Ok((jacobian, approximate))
     }
 }
 
@@ -123,8 +475,9 @@ impl<S: Suspension, A: ActuationModel, T: Terrain + ?Sized> Problem
     }
 
     fn residuals(&mut self, p: &[f64], r: &mut [f64]) -> Result<(), ForwardError> {
-        let (n, state) = self.evaluate(p, None, r)?;
+        let (n, state) = self.evaluate(p, None, r, self.record)?;
         self.steps = n;
+        self.last_p[..p.len()].copy_from_slice(p);
         self.last_r[..r.len()].copy_from_slice(r);
         self.last_state = Some(state);
         Ok(())
@@ -132,35 +485,57 @@ impl<S: Suspension, A: ActuationModel, T: Terrain + ?Sized> Problem
 
     fn jacobian(&mut self, p: &[f64], mut jacobian: JacobianMut<'_>) -> Result<bool, ForwardError> {
         let m = self.n_components;
-        let base = self.last_r;
-        let steps = self.steps;
-        let mut probe = [0.0; roughtraj_forward::MAX_PARAMS];
-        let probe = &mut probe[..p.len()];
-        let mut r = [0.0; MAX_CONSTRAINTS];
-        for j in 0..p.len() {
-            let h = self.fd_step(p, j);
-            probe.copy_from_slice(p);
-            probe[j] += h;
-            // forward difference; if the probe leaves the map, try the other side
-            let result = match self.evaluate(probe, Some(steps), &mut r[..m]) {
-                Ok(_) => Ok(h),
-                Err(first) => {
-                    probe[j] = p[j] - h;
-                    match self.evaluate(probe, Some(steps), &mut r[..m]) {
-                        Ok(_) => Ok(-h),
-                        Err(_) => Err(first),
+        let n = p.len();
+        let force_exact = std::mem::take(&mut self.exact_next);
+        let (buffer, approximate) = match self.strategy {
+            Strategy::Exact => (self.exact(p, m)?, false),
+            Strategy::Surrogate => self.surrogate_jacobian(p, m, force_exact)?,
+            Strategy::Broyden => {
+                let previous = self.approximation;
+                let approximate = if force_exact {
+                    None
+                } else {
+                    match &previous {
+                        Some(prev) if self.progressing(Some(&prev.r)) => {
+                            let mut y = [0.0; MAX_CONSTRAINTS];
+                            for i in 0..m {
+                                y[i] = self.last_r[i] - prev.r[i];
+                            }
+                            self.secant_update(&prev.jacobian, &prev.p, p, &y[..m], m)
+                        }
+                        _ => None,
                     }
-                }
-            };
-            let h = result?;
-            let column = jacobian.column_mut(j);
-            for i in 0..m {
-                column[i] = (r[i] - base[i]) / h;
+                };
+                let result = match approximate {
+                    Some(b) => (b, true),
+                    None => (self.exact(p, m)?, false),
+                };
+                let mut at = [0.0; MAX_PARAMS];
+                at[..n].copy_from_slice(p);
+                self.approximation = Some(Approximation {
+                    jacobian: result.0,
+                    p: at,
+                    r: self.last_r,
+                });
+                result
             }
+        };
+        if approximate {
+            self.approximate_jacobians += 1;
         }
-        // restore the controls to the evaluated point
-        self.controls.set_params(p)?;
+        self.approximate_out = approximate;
+        jacobian.as_mut_slice().copy_from_slice(&buffer[..m * n]);
         Ok(true)
+    }
+
+    fn refresh_jacobian(&mut self) -> bool {
+        if self.approximate_out {
+            self.approximate_out = false;
+            self.exact_next = true;
+            true
+        } else {
+            false
+        }
     }
 
     fn project(&self, p: &mut [f64]) {

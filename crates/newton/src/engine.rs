@@ -217,28 +217,52 @@ where
     let mut iteration = 0;
     let mut step_fraction = 0.0;
     let mut used_lambda = 0.0;
-    loop {
-        observer(&IterationRecord {
-            iteration,
-            params: p,
-            residuals: b.r,
-            merit: phi,
-            max_scaled_residual: max_scaled(b.r, v.tolerances),
-            step_fraction,
-            damping: used_lambda,
-            residual_evaluations: counts.residual,
-        });
-        let is_converged = converged(b.r, v.tolerances);
-        if phi < *best_merit || is_converged {
-            b.best_p.copy_from_slice(p);
-            b.best_r.copy_from_slice(b.r);
-            *best_merit = phi;
-        }
-        if is_converged {
-            return Ok((Termination::Converged, iteration));
-        }
-        if iteration >= s.max_iterations {
-            return Ok((Termination::IterationLimit, iteration));
+    // Set when the problem replaced an approximate Jacobian after a failed step: the iteration
+    // is retried at the same point, without reporting it again.
+    let mut retry = false;
+    // A failed step ends the solve with `$termination`, unless the problem can replace an
+    // approximate Jacobian with an exact one: then r(p) is re-evaluated (the problem may cache
+    // state from it for `jacobian`) and the iteration is retried.
+    macro_rules! fail {
+        ($outer:lifetime, $termination:expr) => {{
+            if problem.refresh_jacobian() {
+                match evaluate(problem, p, b.r, counts) {
+                    Probe::Finite => {
+                        retry = true;
+                        continue $outer;
+                    }
+                    _ => return Ok(($termination, iteration)),
+                }
+            }
+            return Ok(($termination, iteration));
+        }};
+    }
+    'outer: loop {
+        if std::mem::take(&mut retry) {
+            // Same point, same residuals: straight to the new Jacobian.
+        } else {
+            observer(&IterationRecord {
+                iteration,
+                params: p,
+                residuals: b.r,
+                merit: phi,
+                max_scaled_residual: max_scaled(b.r, v.tolerances),
+                step_fraction,
+                damping: used_lambda,
+                residual_evaluations: counts.residual,
+            });
+            let is_converged = converged(b.r, v.tolerances);
+            if phi < *best_merit || is_converged {
+                b.best_p.copy_from_slice(p);
+                b.best_r.copy_from_slice(b.r);
+                *best_merit = phi;
+            }
+            if is_converged {
+                return Ok((Termination::Converged, iteration));
+            }
+            if iteration >= s.max_iterations {
+                return Ok((Termination::IterationLimit, iteration));
+            }
         }
 
         // Jacobian at p (r(p) is already in b.r).
@@ -267,7 +291,7 @@ where
             }
         }
         if !jac_finite {
-            return Ok((Termination::NonFiniteJacobian, iteration));
+            fail!('outer, Termination::NonFiniteJacobian);
         }
         if lean {
             // Gradient of the merit (the line search needs it); no column norms.
@@ -279,7 +303,7 @@ where
                 stationary &= g == 0.0;
             }
             if stationary {
-                return Ok((Termination::LocalMinimum, iteration));
+                fail!('outer, Termination::LocalMinimum);
             }
         } else {
             // Gradient of the merit, column norms, cosine test, column scaling floor.
@@ -298,7 +322,7 @@ where
                 }
             }
             if cosine <= s.gradient_tolerance {
-                return Ok((Termination::LocalMinimum, iteration));
+                fail!('outer, Termination::LocalMinimum);
             }
             let floor = if max_col > 0.0 { 1e-8 * max_col } else { 1.0 };
             for d in b.col_scale.iter_mut() {
@@ -308,7 +332,7 @@ where
 
         // Step and line search.
         if compute_step(kernel, s, v, b, lambda).is_err() {
-            return Ok((Termination::SingularJacobian, iteration));
+            fail!('outer, Termination::SingularJacobian);
         }
         let mut slope = dot(b.grad, b.step);
         let mut alpha = 1.0;
@@ -325,7 +349,7 @@ where
                 .zip(p.iter())
                 .all(|(t, x)| (t - x).abs() <= s.step_tolerance * (1.0 + x.abs()));
             if negligible {
-                return Ok((Termination::Stalled, iteration));
+                fail!('outer, Termination::Stalled);
             }
             let probe = evaluate(problem, b.p_trial, b.r_trial, counts);
             let mut trial_merit = f64::NAN;
@@ -359,22 +383,19 @@ where
                 break;
             }
             if s.line_search.max_backtracks == 0 {
-                return Ok((
-                    match probe {
-                        Probe::NonFinite => Termination::NonFiniteResidual,
-                        _ => Termination::Stalled,
-                    },
-                    iteration,
-                ));
+                fail!('outer, match probe {
+                    Probe::NonFinite => Termination::NonFiniteResidual,
+                    _ => Termination::Stalled,
+                });
             }
             attempts += 1;
             if attempts > s.line_search.max_backtracks {
-                return Ok((Termination::Stalled, iteration));
+                fail!('outer, Termination::Stalled);
             }
             if let Some((increase, _)) = lm {
                 lambda *= increase;
                 if compute_step(kernel, s, v, b, lambda).is_err() {
-                    return Ok((Termination::SingularJacobian, iteration));
+                    fail!('outer, Termination::SingularJacobian);
                 }
                 slope = dot(b.grad, b.step);
             } else {

@@ -41,6 +41,18 @@ pub trait Problem {
         Ok(false)
     }
 
+    /// Called when a step computed from the Jacobian the problem supplied failed: the line
+    /// search found no acceptable point, the step was negligible, or the Jacobian was singular,
+    /// non-finite or stationary. A problem that supplied an *approximate* Jacobian (a
+    /// quasi-Newton update, a surrogate model's) returns `true` and supplies an exact one at the
+    /// next [`jacobian`](Problem::jacobian) call; the solver then re-evaluates the residuals at
+    /// the current point and retries the iteration instead of stopping. Return `false` (the
+    /// default) when the Jacobian was already exact: the failure then stands. A problem must
+    /// not return `true` twice in a row without supplying an exact Jacobian in between.
+    fn refresh_jacobian(&mut self) -> bool {
+        false
+    }
+
     /// Map a trial point back into the feasible set (e.g. keep a duration positive). Called on
     /// every trial point after the step and the bounds of
     /// [`SolverOptions`](crate::SolverOptions) are applied; not called on finite-difference

@@ -113,6 +113,12 @@ fn terminal_only_and_full_trajectory_are_bit_identical() {
         let end = sim.simulate_terminal(&hill, &s, &c, None).unwrap();
         let traj = sim.simulate_trajectory(&hill, &s, &c, None).unwrap();
         assert_eq!(traj.terminal(), Some(&end), "{integrator:?}");
+        let mut streamed = Vec::new();
+        let last = sim
+            .simulate_with(&hill, &s, &c, None, &mut |x| streamed.push(*x))
+            .unwrap();
+        assert_eq!(last, end);
+        assert_eq!(streamed, traj.samples, "{integrator:?}");
         assert_eq!(traj.samples.len(), sim.step_count(&c).unwrap() + 1);
         assert_eq!(traj.samples[0].t, 0.0);
         assert_eq!(end.t, 3.0, "the last step lands exactly on t_f");

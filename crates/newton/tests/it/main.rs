@@ -7,4 +7,5 @@ mod failures;
 mod lean;
 mod least_squares;
 mod min_norm;
+mod refresh;
 mod square;
