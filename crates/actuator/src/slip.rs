@@ -12,6 +12,9 @@ pub const MAX_SLIP_FRACTION: f64 = 1.0 - f64::EPSILON;
 pub trait SlipModel: Clone + Send + Sync + std::fmt::Debug {
     /// The slip fraction s of every wheel at `attitude` (unclipped: the caller clips it to
     /// [0, 1)). NaN is an error reported by the caller.
+    ///
+    /// Must be a pure function of `attitude`: [`crate::Actuation`] caches the last value and
+    /// reuses it while the attitude is unchanged (bit for bit).
     fn slip_fraction(&self, attitude: Attitude) -> f64;
 
     /// True when the model never slips (s = 0 everywhere).
@@ -145,8 +148,15 @@ impl SlipModel for Slip {
             Self::None => 0.0,
             Self::Constant(s) => *s,
             Self::Slope { k, n, c } => {
-                let alpha_deg = attitude.slope_angle().to_degrees();
-                k * 1e-3 * alpha_deg.abs().powf(*n) + c
+                let alpha_deg = attitude.slope_angle().to_degrees().abs();
+                // Whole exponents (the usual n = 1 or 2) by multiplication, not libm's pow.
+                let whole = *n as i32;
+                let power = if f64::from(whole) == *n && (0..=8).contains(&whole) {
+                    alpha_deg.powi(whole)
+                } else {
+                    alpha_deg.powf(*n)
+                };
+                k * 1e-3 * power + c
             }
             Self::Table(t) => t.eval(attitude.slope_angle()),
         }
