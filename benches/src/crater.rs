@@ -6,11 +6,13 @@ use std::time::Instant;
 use roughtraj_forward::{
     Controls, IdentityActuation, SimOptions, Simulator, TerrainMode, Trajectory,
 };
+use roughtraj_inverse::JacobianStrategy;
 use roughtraj_inverse::{InverseError, Solution};
 use roughtraj_terrain::Plane;
 
 use crate::setup::{
-    ActuatorVariant, CRATER_GOAL, ExperimentError, crater, origin, rocky7_generator, rocky7_settler,
+    ActuatorVariant, CRATER_GOAL, ExperimentError, crater, origin, rocky7_generator_with,
+    rocky7_settler,
 };
 use crate::stats::Quantiles;
 
@@ -71,11 +73,16 @@ fn xy(t: &Trajectory) -> Vec<(f64, f64)> {
     t.samples.iter().map(|s| (s.x, s.y)).collect()
 }
 
-/// Solves the crater for `variant`, timing `repeats` (≥ 1) identical solves.
-pub fn run(variant: ActuatorVariant, repeats: usize) -> Result<CraterRun, ExperimentError> {
+/// Solves the crater for `variant` with the 3D Jacobians by `jacobian`, timing `repeats` (≥ 1)
+/// identical solves.
+pub fn run(
+    variant: ActuatorVariant,
+    jacobian: JacobianStrategy,
+    repeats: usize,
+) -> Result<CraterRun, ExperimentError> {
     let terrain = crater()?;
     let start = origin(1.0);
-    let mut generator = rocky7_generator(variant.actuation()?)?;
+    let mut generator = rocky7_generator_with(variant.actuation()?, jacobian)?;
     let mut times = Vec::new();
     let mut last = None;
     for _ in 0..repeats.max(1) {

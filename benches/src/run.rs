@@ -11,9 +11,12 @@ use roughtraj_actuator::Actuation;
 use crate::crater::{self, CraterRun};
 use crate::planar::{self, PlanarTrial};
 use crate::report;
-use crate::setup::{ActuatorVariant, ExperimentError, rocky7_generator, rocky7_planar_generator};
+use crate::setup::{
+    ActuatorVariant, ExperimentError, rocky7_generator_with, rocky7_planar_generator,
+};
 use crate::suspension::{self, SettleSummary};
 use crate::sweep::{self, LevelSummary, SweepTrial};
+use roughtraj_inverse::JacobianStrategy;
 
 /// Roughness levels ρ of the sweep, m.
 pub const ROUGHNESS_LEVELS_M: [f64; 7] = [0.05, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0];
@@ -35,6 +38,8 @@ pub struct Config {
     pub settle_poses_per_terrain: usize,
     /// Crater solves timed per variant.
     pub crater_repeats: usize,
+    /// How the 3D solves obtain their Jacobians.
+    pub jacobian: JacobianStrategy,
     /// Output directory for CSV / JSON / SVG.
     #[serde(skip)]
     pub out_dir: PathBuf,
@@ -57,6 +62,7 @@ impl Config {
             settle_terrains_per_level: if quick { 4 } else { 20 },
             settle_poses_per_terrain: if quick { 100 } else { 200 },
             crater_repeats: if quick { 3 } else { 10 },
+            jacobian: JacobianStrategy::default(),
             out_dir: docs.join("results"),
             report: docs.join("results.md"),
         }
@@ -107,7 +113,7 @@ pub fn run(config: Config) -> Result<Results, ExperimentError> {
     let crater: Vec<CraterRun> = ActuatorVariant::ALL
         .par_iter()
         .map(|v| {
-            let r = crater::run(*v, config.crater_repeats);
+            let r = crater::run(*v, config.jacobian, config.crater_repeats);
             pb.inc(1);
             r
         })
@@ -122,10 +128,11 @@ pub fn run(config: Config) -> Result<Results, ExperimentError> {
         .collect();
     let pb = bar(jobs.len(), "sweep");
     let seed = config.seed;
+    let jacobian = config.jacobian;
     let sweep_trials: Vec<SweepTrial> = jobs
         .par_iter()
         .map_init(
-            || rocky7_generator(Actuation::rocky7_ideal()),
+            || rocky7_generator_with(Actuation::rocky7_ideal(), jacobian),
             |generator, &(level, rho, trial)| {
                 let r = match generator {
                     Ok(g) => sweep::trial(g, seed, level, rho, trial),

@@ -2,7 +2,7 @@
 
 use roughtraj_actuator::{Actuation, ActuatorError, BodyVelocity, Rocky7Actuation, SlipSpec};
 use roughtraj_forward::{ForwardError, SimOptions, StartState};
-use roughtraj_inverse::{Generator, GeneratorOptions, Goal, InverseError};
+use roughtraj_inverse::{Generator, GeneratorOptions, Goal, InverseError, JacobianStrategy};
 use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
 use roughtraj_terrain::{Crater, ParameterError};
 
@@ -48,7 +48,7 @@ pub enum ExperimentError {
     },
     /// A command-line argument is malformed.
     #[error(
-        "{0}\n\nusage: experiment [--quick] [--seed N] [--trials N] [--levels A,B,..] [--out DIR] [--report FILE] | experiment profile-crater [REPEATS]"
+        "{0}\n\nusage: experiment [--quick] [--seed N] [--trials N] [--levels A,B,..] [--jacobian finite-difference|broyden|surrogate-broyden] [--out DIR] [--report FILE] | experiment [--jacobian S] profile-crater [REPEATS]"
     )]
     Usage(String),
 }
@@ -170,10 +170,21 @@ pub fn rocky7_planar_generator() -> Result<Generator<RockerBogie, Actuation>, In
 pub fn rocky7_generator(
     actuation: Actuation,
 ) -> Result<Generator<RockerBogie, Actuation>, InverseError> {
+    rocky7_generator_with(actuation, JacobianStrategy::default())
+}
+
+/// [`rocky7_generator`] with the 3D solve's Jacobians obtained by `jacobian`.
+pub fn rocky7_generator_with(
+    actuation: Actuation,
+    jacobian: JacobianStrategy,
+) -> Result<Generator<RockerBogie, Actuation>, InverseError> {
     Generator::new(
         rocky7_settler(),
         actuation,
         SimOptions::default(),
-        GeneratorOptions::default(),
+        GeneratorOptions {
+            jacobian,
+            ..GeneratorOptions::default()
+        },
     )
 }

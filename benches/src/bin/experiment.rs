@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use roughtraj_benches::run::{self, Config};
 use roughtraj_benches::setup::{ActuatorVariant, ExperimentError};
+use roughtraj_inverse::JacobianStrategy;
 
 fn parse<T: std::str::FromStr>(flag: &str, value: Option<String>) -> Result<T, ExperimentError> {
     let v = value.ok_or_else(|| ExperimentError::Usage(format!("{flag} needs a value")))?;
@@ -20,6 +21,7 @@ fn main_inner() -> Result<(), ExperimentError> {
     let (mut quick, mut seed, mut trials, mut out, mut report) =
         (false, 20_240_601_u64, None, None, None);
     let mut levels: Option<Vec<f64>> = None;
+    let mut jacobian = JacobianStrategy::default();
     while let Some(a) = args.next() {
         match a.as_str() {
             "--quick" => quick = true,
@@ -31,6 +33,19 @@ fn main_inner() -> Result<(), ExperimentError> {
                     ExperimentError::Usage(format!("--levels: cannot parse `{v}`"))
                 })?);
             }
+            "--jacobian" => {
+                let v: String = parse("--jacobian", args.next())?;
+                jacobian = match v.as_str() {
+                    "finite-difference" => JacobianStrategy::FiniteDifference,
+                    "broyden" => JacobianStrategy::Broyden,
+                    "surrogate-broyden" => JacobianStrategy::SurrogateBroyden,
+                    _ => {
+                        return Err(ExperimentError::Usage(format!(
+                            "--jacobian: `{v}` is not finite-difference, broyden or surrogate-broyden"
+                        )));
+                    }
+                };
+            }
             "--trials" => trials = Some(parse::<usize>("--trials", args.next())?),
             "--out" => out = Some(PathBuf::from(parse::<String>("--out", args.next())?)),
             "--report" => report = Some(PathBuf::from(parse::<String>("--report", args.next())?)),
@@ -41,7 +56,7 @@ fn main_inner() -> Result<(), ExperimentError> {
                     })?,
                     None => 1,
                 };
-                let r = roughtraj_benches::crater::run(ActuatorVariant::Ideal, repeats)?;
+                let r = roughtraj_benches::crater::run(ActuatorVariant::Ideal, jacobian, repeats)?;
                 println!(
                     "crater (ideal): 2D miss {:.3} m ({:.2}%), {} iterations, {} simulations, error {:.2e} m, median {:.1} ms",
                     r.miss_2d_m,
@@ -62,6 +77,7 @@ fn main_inner() -> Result<(), ExperimentError> {
         }
     }
     let mut config = Config::new(quick, seed);
+    config.jacobian = jacobian;
     if let Some(n) = trials {
         config.sweep_trials_per_level = n;
         config.mode = "custom".into();

@@ -407,6 +407,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             false,
             None,
             None,
+            None,
         )?;
         Ok(stage)
     }
@@ -506,6 +507,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 true,
                 Some(o.jacobian),
                 known,
+                flat_miss.as_ref().map(|m| &m.trajectory),
             )?;
             (stage, trajectory)
         };
@@ -689,7 +691,9 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
     record: bool,
     jacobian: Option<JacobianStrategy>,
     known: Option<KnownEvaluation>,
+    known_trajectory: Option<&Trajectory>,
 ) -> Result<(Stage, Option<Trajectory>), InverseError> {
+    let initial_params = known.map(|k| k.p);
     let n = controls.params().len();
     let m = components.len();
     let tol: Vec<f64> = components.iter().map(|c| tolerances.of(*c)).collect();
@@ -790,6 +794,12 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
         (false, true) => problem.last_state().map(|s| (*s, None)),
         _ => None,
     };
+    // Converged where it started (the known evaluation): its recorded trajectory is the answer.
+    let reused = reused.or_else(|| {
+        let start_p = initial_params?;
+        let t = known_trajectory.filter(|_| start_p.get(..p.len()) == Some(&p[..]))?;
+        Some((*t.terminal()?, Some(t.clone())))
+    });
     let (end, trajectory) = match reused {
         Some(x) => x,
         None if record => {

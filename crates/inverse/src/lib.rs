@@ -6,7 +6,7 @@
 //! the wheel slip of roughtraj-forward — ends at the goal posture. With x(p) the terminal state
 //! and x_g the goal, Newton's method on r(p) = x(p) − x_g:
 //!
-//! p ← p + Δp,  Δp = −J⁺ r,  J = ∂x/∂p by forward finite differences (eq. 4),
+//! p ← p + Δp,  Δp = −J⁺ r,  J = ∂x/∂p (by forward finite differences in the paper, eq. 4),
 //!
 //! where J⁺ is J⁻¹ for square systems (ideal actuators: free a, b, c, t_f for x, y, ψ, ω), the
 //! right pseudo-inverse Jᵀ(JJᵀ)⁻¹ — the minimum-norm step — when there are more parameters than
@@ -14,6 +14,26 @@
 //! are more constraints than parameters. The steps are shortened by a backtracking line search
 //! when they do not reduce the error, t_f is kept positive, and the step count of the simulation
 //! is held fixed while differentiating so the Jacobian is smooth.
+//!
+//! # Jacobians ([`JacobianStrategy`])
+//! A forward-difference Jacobian costs n full-model simulations per iteration, most of a solve's
+//! time. The default 3D solve instead uses a *structured secant* method: J(p) = S(p) + B, with
+//! S(p) the forward-difference Jacobian of the flat-terrain model with the same actuation (the
+//! same simulator with the terrain switched off: no suspension to settle, ~20× cheaper), and B a
+//! Broyden-updated estimate of the terrain's contribution, the Jacobian of
+//! d(p) = r(p) − r_flat(p): after an accepted step s with Δd = d(p + s) − d(p),
+//!
+//! B ← B + (Δd − B s)(D²s)ᵀ / (sᵀD²s),  D = diag(1 / finite-difference step),
+//!
+//! so B satisfies the secant condition on d. Every full-model simulation is then a Newton step;
+//! the full model is differentiated only when the scaled residual fails to shrink by 20% or a
+//! step fails (the solver then retries from the same point with an exact Jacobian). The
+//! residuals are always the full model's, so the answer meets the same tolerances; what changes
+//! is how many simulations it takes. `FiniteDifference` (the paper's method) and plain
+//! `Broyden` are selectable; `cargo xtask experiment --jacobian …` compares them.
+//!
+//! The 3D solve's first evaluation is the drive of the flat solution that [`FlatMiss`] reports
+//! (not simulated twice), and the returned trajectory is the last evaluation's recording.
 //!
 //! Initialisation chain: a closed-form guess from the goal geometry ([`flat_guess`]) → the flat,
 //! ideal-actuator (2D) solve → the full 3D solve seeded from the 2D answer. The result also

@@ -311,11 +311,10 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
             .fold(0.0, |acc, (r, t)| acc.max(r.abs() / t))
     }
 
-    /// Broyden's ("good") update of the m×n matrix `b`, taken at `from`, to the point `p` with
-    /// the change `y` of the function it estimates the Jacobian of: B ← B + (y − B s) (D²s)ᵀ /
-    /// (sᵀ D² s) with s = p − from and D the inverse finite-difference steps (parameters scaled
-    /// to equal terminal effect, so the update is not dominated by the high-order coefficients'
-    /// units). None when the step is zero or the result not finite.
+    /// Broyden's update (see [`secant_update`]) of `b`, taken at `from`, to the point `p` with
+    /// the change `y` of the function it estimates the Jacobian of; the parameters are scaled by
+    /// their inverse finite-difference steps (equal terminal effect), so the update is not
+    /// dominated by the high-order coefficients' units.
     fn secant_update(
         &self,
         b: &JacobianBuffer,
@@ -326,29 +325,12 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
     ) -> Option<JacobianBuffer> {
         let n = p.len();
         let mut s = [0.0; MAX_PARAMS];
-        let mut ds = [0.0; MAX_PARAMS];
-        let mut denominator = 0.0;
+        let mut scale = [0.0; MAX_PARAMS];
         for j in 0..n {
             s[j] = p[j] - from[j];
-            let d = 1.0 / self.fd_step(p, j);
-            ds[j] = d * d * s[j];
-            denominator += s[j] * ds[j];
+            scale[j] = 1.0 / self.fd_step(p, j);
         }
-        if !(denominator.is_finite() && denominator > 0.0) {
-            return None;
-        }
-        let mut updated = *b;
-        for (i, yi) in y.iter().enumerate().take(m) {
-            let predicted: f64 = (0..n).map(|j| b[j * m + i] * s[j]).sum();
-            let miss = yi - predicted;
-            for j in 0..n {
-                updated[j * m + i] += miss * ds[j] / denominator;
-            }
-        }
-        updated[..m * n]
-            .iter()
-            .all(|x| x.is_finite())
-            .then_some(updated)
+        secant_update(b, &s[..n], y, &scale[..n], m)
     }
 
     /// Whether the last accepted step shrank the scaled residual enough to keep trusting an
@@ -461,6 +443,42 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
     }
 }
 
+/// Broyden's ("good") update of the m×n column-major matrix `b` for the step `s` (n) and the
+/// change `y` (m) of the function whose Jacobian it estimates: B ← B + (y − B s)(D²s)ᵀ/(sᵀD²s)
+/// with D = diag(`scale`). The result satisfies the secant condition B s = y and is the
+/// smallest such change of B in the D⁻¹-scaled Frobenius norm (it leaves B v unchanged for
+/// every v with vᵀD²s = 0). None when the scaled step is zero or the result is not finite.
+pub(crate) fn secant_update(
+    b: &JacobianBuffer,
+    s: &[f64],
+    y: &[f64],
+    scale: &[f64],
+    m: usize,
+) -> Option<JacobianBuffer> {
+    let n = s.len();
+    let mut ds = [0.0; MAX_PARAMS];
+    let mut denominator = 0.0;
+    for ((d, s), k) in ds.iter_mut().zip(s).zip(scale) {
+        *d = k * k * s;
+        denominator += s * *d;
+    }
+    if !(denominator.is_finite() && denominator > 0.0) {
+        return None;
+    }
+    let mut updated = *b;
+    for (i, yi) in y.iter().enumerate().take(m) {
+        let predicted: f64 = (0..n).map(|j| b[j * m + i] * s[j]).sum();
+        let miss = yi - predicted;
+        for j in 0..n {
+            updated[j * m + i] += miss * ds[j] / denominator;
+        }
+    }
+    updated[..m * n]
+        .iter()
+        .all(|x| x.is_finite())
+        .then_some(updated)
+}
+
 impl<S: Suspension, A: ActuationModel, T: Terrain + ?Sized> Problem
     for TrajectoryProblem<'_, S, A, T>
 {
@@ -498,8 +516,8 @@ impl<S: Suspension, A: ActuationModel, T: Terrain + ?Sized> Problem
                     match &previous {
                         Some(prev) if self.progressing(Some(&prev.r)) => {
                             let mut y = [0.0; MAX_CONSTRAINTS];
-                            for i in 0..m {
-                                y[i] = self.last_r[i] - prev.r[i];
+                            for ((y, r), r0) in y.iter_mut().zip(&self.last_r).zip(&prev.r) {
+                                *y = r - r0;
                             }
                             self.secant_update(&prev.jacobian, &prev.p, p, &y[..m], m)
                         }
@@ -543,6 +561,61 @@ impl<S: Suspension, A: ActuationModel, T: Terrain + ?Sized> Problem
             && (last.is_nan() || *last < self.min_duration)
         {
             *last = self.min_duration;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+
+    fn apply(b: &JacobianBuffer, v: &[f64], m: usize) -> Vec<f64> {
+        (0..m)
+            .map(|i| v.iter().enumerate().map(|(j, x)| b[j * m + i] * x).sum())
+            .collect()
+    }
+
+    #[test]
+    fn the_secant_update_meets_the_secant_condition_and_changes_nothing_else() {
+        let (m, n) = (3, 4);
+        let mut b = [0.0; MAX_CONSTRAINTS * MAX_PARAMS];
+        for (k, x) in b[..m * n].iter_mut().enumerate() {
+            *x = (k as f64 * 0.7).sin() + 0.1 * k as f64;
+        }
+        let s = [0.3, -0.2, 0.05, 1.5];
+        let y = [1.0, -0.5, 0.25];
+        let scale = [1.0, 10.0, 100.0, 0.5];
+        let u = secant_update(&b, &s, &y, &scale, m).unwrap();
+        for (got, want) in apply(&u, &s, m).iter().zip(y) {
+            assert!((got - want).abs() < 1e-12, "B s = {got}, y = {want}");
+        }
+        // v with vᵀD²s = 0: B v unchanged.
+        let v = [
+            scale[1] * scale[1] * s[1],
+            -scale[0] * scale[0] * s[0],
+            0.0,
+            0.0,
+        ];
+        for (a, c) in apply(&u, &v, m).iter().zip(apply(&b, &v, m)) {
+            assert!((a - c).abs() < 1e-12);
+        }
+        // A zero step has no update.
+        assert!(secant_update(&b, &[0.0; 4], &y, &scale, m).is_none());
+    }
+
+    #[test]
+    fn the_update_is_exact_for_a_linear_function_along_the_step() {
+        // J_true = B + rank-one error along D²s: one update recovers it exactly.
+        let (m, n) = (2, 2);
+        let mut b = [0.0; MAX_CONSTRAINTS * MAX_PARAMS];
+        b[..4].copy_from_slice(&[1.0, 0.0, 0.0, 1.0]);
+        let truth = [1.5, 0.2, 0.0, 1.0]; // column-major: error only in column 0
+        let s = [0.01, 0.0];
+        let y = [truth[0] * s[0], truth[1] * s[0]];
+        let u = secant_update(&b, &s, &y, &[1.0, 1.0], m).unwrap();
+        for (a, t) in u[..m * n].iter().zip(truth) {
+            assert!((a - t).abs() < 1e-12, "{:?}", &u[..4]);
         }
     }
 }

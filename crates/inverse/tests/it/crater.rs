@@ -93,3 +93,67 @@ fn crater_with_actuator_lag_and_slip_converges_as_a_minimum_norm_problem() {
     let miss = solution.flat_miss.as_ref().unwrap();
     assert!(miss.distance_m > 0.3, "2D miss {}", miss.distance_m);
 }
+
+#[test]
+fn every_jacobian_strategy_reaches_the_goal_and_the_surrogate_needs_fewest_simulations() {
+    use roughtraj_forward::Controls;
+    use roughtraj_inverse::JacobianStrategy;
+    for make in [ideal, lag_and_slip] {
+        let mut results = Vec::new();
+        for strategy in [
+            JacobianStrategy::FiniteDifference,
+            JacobianStrategy::Broyden,
+            JacobianStrategy::SurrogateBroyden,
+        ] {
+            let mut generator = make();
+            let mut options = generator.options().clone();
+            options.jacobian = strategy;
+            generator.set_options(options).unwrap();
+            let solution = generator.generate(&crater(), &origin(1.0), &GOAL).unwrap();
+            check_on_goal(&solution);
+            let stage = &solution.stage;
+            let n = solution.controls().params().len();
+            // Accounting: the flat solution's drive is the first evaluation and the last
+            // evaluation is the returned one, so every full-model simulation is a Newton step
+            // (or a line-search trial) or a finite-difference probe.
+            assert!(
+                stage.simulations >= stage.iterations + n * stage.exact_jacobians,
+                "{strategy:?}: {stage:?}"
+            );
+            match strategy {
+                JacobianStrategy::FiniteDifference => {
+                    assert_eq!(stage.approximate_jacobians, 0);
+                    assert_eq!(stage.exact_jacobians, stage.iterations);
+                    assert_eq!(stage.surrogate_simulations, 0);
+                }
+                JacobianStrategy::Broyden => {
+                    assert!(stage.exact_jacobians >= 1, "the first one is exact");
+                    assert_eq!(stage.surrogate_simulations, 0);
+                }
+                JacobianStrategy::SurrogateBroyden => {
+                    // One flat-model residual and n probes per Jacobian.
+                    assert_eq!(
+                        stage.surrogate_simulations,
+                        (n + 1) * (stage.exact_jacobians + stage.approximate_jacobians)
+                    );
+                }
+            }
+            results.push((strategy, stage.simulations, *solution.controls()));
+        }
+        let fd = results[0].1;
+        let (_, surrogate, _) = results[2];
+        assert!(
+            2 * surrogate <= fd,
+            "surrogate {surrogate} vs finite differences {fd} simulations"
+        );
+        // The same trajectory, found three ways: the controls agree closely (the goal pins
+        // them down up to the tolerances; the 4×5 problem's minimum-norm steps may leave a
+        // different point of the solution set, so only the square case is compared).
+        if results[0].2.params().len() == 4 {
+            for (strategy, _, c) in &results[1..] {
+                let d = (c.duration() - results[0].2.duration()).abs();
+                assert!(d < 0.01, "{strategy:?}: durations differ by {d} s");
+            }
+        }
+    }
+}

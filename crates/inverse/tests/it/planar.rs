@@ -146,3 +146,28 @@ fn fast_flat_model_solves_the_same_problem_to_within_the_euler_error() {
     let e = roughtraj_inverse::TerminalError::between(&end, origin(1.0).pose, &goal);
     assert!(e.distance() < 0.03 && e.distance() > 1e-4, "{e:?}");
 }
+
+#[test]
+fn on_flat_ground_the_3d_solve_reuses_the_flat_solutions_drive_and_simulates_nothing_more() {
+    // On a plane the 3D model reaches where the flat model does (to the flat solve's 0.1×
+    // tolerances), so the 3D solve converges at its initial point: the drive of the flat
+    // solution is its only evaluation and its trajectory the returned one.
+    let goal = Goal {
+        x: 6.0,
+        y: 2.0,
+        yaw: 0.4,
+        v: 1.0,
+        omega: 0.0,
+    };
+    let solution = ideal()
+        .generate(&roughtraj_terrain::Plane::FLAT, &origin(1.0), &goal)
+        .unwrap();
+    assert_eq!(solution.stage.iterations, 0);
+    assert_eq!(solution.stage.simulations, 0, "{:?}", solution.stage);
+    let miss = solution.flat_miss.as_ref().unwrap();
+    assert_eq!(solution.trajectory, miss.trajectory);
+    assert_eq!(
+        solution.trajectory.terminal().unwrap().t,
+        roughtraj_forward::Controls::duration(solution.controls())
+    );
+}

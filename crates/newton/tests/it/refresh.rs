@@ -1,5 +1,7 @@
 //! The approximate-Jacobian hook: a failed step from an approximate Jacobian is retried with an
 //! exact one.
+#![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
+
 use roughtraj_newton::{FixedSolver, JacobianMut, Problem, Solver, SolverOptions, Termination};
 use std::convert::Infallible;
 
