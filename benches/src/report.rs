@@ -1,5 +1,6 @@
 //! The generated report (`docs/results.md`) and figures, from a [`Results`].
 
+use roughtraj_inverse::JacobianStrategy;
 use std::fmt::Write as _;
 
 use crate::crater::CraterRun;
@@ -220,9 +221,14 @@ pub fn markdown(r: &Results) -> String {
     let _ = writeln!(
         s,
         "Vehicle: Rocky 7 (rocker-bogie, disc contact), Euler steps of at most 2.5 cm / 50 ms, generator defaults \
-         (tolerances 1 mm, 1 mm, 0.01 rad, 0.01 rad/s; ≤ 25 3D iterations). **Timings** are wall time measured inside each \
-         worker with `Instant`; with {} workers on {} cores they are per-core wall times, and the machine was shared with other \
-         builds (load 4–8), so treat them as upper bounds with ~2× noise.\n",
+         (tolerances 1 mm, 1 mm, 0.01 rad, 0.01 rad/s; ≤ 25 3D iterations); 3D Jacobians by **{}** (`--jacobian`). \
+         **Timings** are wall time measured inside each worker with `Instant`; with {} workers on {} cores they are per-core \
+         wall times, and other work may have shared the machine, so treat them as upper bounds.\n",
+        match c.jacobian {
+            JacobianStrategy::FiniteDifference => "finite differences of the full model at every iteration (the paper's method)",
+            JacobianStrategy::Broyden => "Broyden updates after one finite-difference Jacobian",
+            JacobianStrategy::SurrogateBroyden => "the structured secant method (flat-terrain surrogate + Broyden-updated terrain term; the default)",
+        },
         r.threads, r.cpus
     );
 
@@ -303,13 +309,13 @@ pub fn markdown(r: &Results) -> String {
     );
     let _ = writeln!(
         s,
-        "| ρ (m) | trials | with goal | converged | rate | iterations median / p90 / max | mean iter. | 2D miss (m) median / p90 | 2D miss (% arc) median / p90 | solve time (ms) median / p90 |"
+        "| ρ (m) | trials | with goal | converged | rate | iterations median / p90 / max | mean iter. | mean 3D sims | 2D miss (m) median / p90 | 2D miss (% arc) median / p90 | solve time (ms) median / p90 |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     for l in &r.sweep {
         let _ = writeln!(
             s,
-            "| {:.2} | {} | {} | {} | {:.1}% | {} | {:.2} | {} | {} | {} |",
+            "| {:.2} | {} | {} | {} | {:.1}% | {} | {:.2} | {:.1} | {} | {} | {} |",
             l.roughness_m,
             l.trials,
             l.with_goal,
@@ -317,6 +323,7 @@ pub fn markdown(r: &Results) -> String {
             100.0 * l.convergence_rate,
             q3(&l.iterations, 1.0, 0),
             l.mean_iterations,
+            l.mean_simulations,
             q2(&l.miss_2d_m, 1.0, 3),
             q2(&l.miss_2d_percent, 1.0, 2),
             q2(&l.time_ms, 1.0, 1)
@@ -334,7 +341,9 @@ pub fn markdown(r: &Results) -> String {
             s,
             "**The paper's claim** (iterations flat while the 2D error grows): from ρ = {:.2} m to ρ = {:.2} m the median 2D miss \
              goes from {:.2}% to {:.2}% of the arc ({:.1}×), while the mean iteration count goes from {:.2} to {:.2} and the median from \
-             {:.0} to {:.0}; the convergence rate goes from {:.1}% to {:.1}%.\n",
+             {:.0} to {:.0}; the convergence rate goes from {:.1}% to {:.1}%. (An iteration's cost depends on the Jacobian strategy: \
+             with finite differences, the paper's method, each costs n + 1 simulations and fewer are needed; the secant methods \
+             take more, cheaper iterations — compare the mean simulations, and see docs/performance.md for both.)\n",
             a.roughness_m,
             b.roughness_m,
             med(&a.miss_2d_percent),

@@ -262,6 +262,9 @@ pub struct LevelSummary {
     pub iterations: Option<Quantiles>,
     /// Mean 3D iterations of the converged trials.
     pub mean_iterations: f64,
+    /// Mean full-model simulations of the converged trials' 3D solves (the drive of the 2D
+    /// answer, which every trial runs, not included).
+    pub mean_simulations: f64,
     /// 2D miss, m (trials with a goal and a 2D miss).
     pub miss_2d_m: Option<Quantiles>,
     /// 2D miss, % of arc length.
@@ -306,6 +309,11 @@ pub fn summarise(roughness_m: f64, trials: &[&SweepTrial]) -> LevelSummary {
             f64::NAN
         } else {
             conv.iter().map(|t| t.iterations as f64).sum::<f64>() / n_conv as f64
+        },
+        mean_simulations: if n_conv == 0 {
+            f64::NAN
+        } else {
+            conv.iter().map(|t| t.simulations as f64).sum::<f64>() / n_conv as f64
         },
         miss_2d_m: Quantiles::of(with_goal.iter().map(|t| t.miss_2d_m)),
         miss_2d_percent: Quantiles::of(with_goal.iter().map(|t| t.miss_2d_percent)),
