@@ -225,11 +225,14 @@ pub fn markdown(r: &Results) -> String {
          **Timings** are wall time measured inside each worker with `Instant`; with {} workers on {} cores they are per-core \
          wall times, and other work may have shared the machine, so treat them as upper bounds.\n",
         match c.jacobian {
-            JacobianStrategy::FiniteDifference => "finite differences of the full model at every iteration (the paper's method)",
+            JacobianStrategy::FiniteDifference =>
+                "finite differences of the full model at every iteration (the paper's method)",
             JacobianStrategy::Broyden => "Broyden updates after one finite-difference Jacobian",
-            JacobianStrategy::SurrogateBroyden => "the structured secant method (flat-terrain surrogate + Broyden-updated terrain term; the default)",
+            JacobianStrategy::SurrogateBroyden =>
+                "the structured secant method (flat-terrain surrogate + Broyden-updated terrain term; the default)",
         },
-        r.threads, r.cpus
+        r.threads,
+        r.cpus
     );
 
     let _ = writeln!(s, "## 1. §6.1 crater\n");

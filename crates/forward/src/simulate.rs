@@ -199,12 +199,15 @@ struct Rate {
 /// The simply actuated, terrain-following kinetic model (paper eq. 13).
 #[inline]
 fn rate(pose: Pose3, attitude: Attitude, u: BodyVelocity) -> Rate {
-    let (sy, cy) = pose.yaw.sin_cos();
-    let cp = attitude.pitch.cos();
+    // Inline trigonometry (within 2.3e-16 of libm's): this runs once or four times per step,
+    // and in flat mode it is most of a step's cost. Attitudes are mostly within ±π/4.
+    let (sy, cy) = roughtraj_fastmath::sin_cos(pose.yaw);
+    let (_, cp) = roughtraj_fastmath::sin_cos_quarter(attitude.pitch);
+    let (_, cr) = roughtraj_fastmath::sin_cos_quarter(attitude.roll);
     Rate {
         dx: cy * cp * u.v,
         dy: sy * cp * u.v,
-        dyaw: attitude.roll.cos() / cp * u.omega,
+        dyaw: cr / cp * u.omega,
     }
 }
 
@@ -428,17 +431,19 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             y: p.y,
             yaw: p.yaw,
         };
-        let mut config = self.settle(terrain, pose, start.seed.as_ref(), 0, 0.0)?;
+        // The settled configuration lives in `state` only (it seeds the next settle): no copies
+        // of it beyond the one into each sample.
+        let config = self.settle(terrain, pose, start.seed.as_ref(), 0, 0.0)?;
         let mut u = start.velocity;
         let cmd0 = controls.command(0.0);
-        let mut state = make_state(0.0, pose, config.as_ref(), cmd0, u, 0.0, 0);
+        let mut state = make_state(0.0, pose, config, cmd0, u, 0.0, 0);
         sink(&state);
 
         for k in 0..n {
             let t0 = k as f64 * dt;
             let t1 = if k + 1 == n { t_f } else { (k + 1) as f64 * dt };
             let h = t1 - t0;
-            let attitude = attitude_of(config.as_ref());
+            let attitude = attitude_of(state.configuration.as_ref());
             let cmd1 = controls.command(t1);
             let u1 = self.actuation.step(h, cmd1, attitude).map_err(|source| {
                 ForwardError::Actuation {
@@ -466,7 +471,13 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let um = velocity_at(t0 + 0.5 * h, 0.5);
                     let r1 = rate(pose, attitude, u);
                     let pm = advance(pose, r1, 0.5 * h);
-                    let cm = self.settle(terrain, pm, config.as_ref(), k + 1, t0 + 0.5 * h)?;
+                    let cm = self.settle(
+                        terrain,
+                        pm,
+                        state.configuration.as_ref(),
+                        k + 1,
+                        t0 + 0.5 * h,
+                    )?;
                     let r2 = rate(pm, attitude_of(cm.as_ref()), um);
                     (advance(pose, r2, h), um.v.abs() * h)
                 }
@@ -475,7 +486,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let tm = t0 + 0.5 * h;
                     let k1 = rate(pose, attitude, u);
                     let p2 = advance(pose, k1, 0.5 * h);
-                    let c2 = self.settle(terrain, p2, config.as_ref(), k + 1, tm)?;
+                    let c2 = self.settle(terrain, p2, state.configuration.as_ref(), k + 1, tm)?;
                     let k2 = rate(p2, attitude_of(c2.as_ref()), um);
                     let p3 = advance(pose, k2, 0.5 * h);
                     let c3 = self.settle(terrain, p3, c2.as_ref(), k + 1, tm)?;
@@ -496,17 +507,9 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                 return Err(ForwardError::NonFiniteState { step: k + 1, t: t1 });
             }
             pose = next;
-            config = self.settle(terrain, pose, config.as_ref(), k + 1, t1)?;
+            let config = self.settle(terrain, pose, state.configuration.as_ref(), k + 1, t1)?;
             u = u1;
-            state = make_state(
-                t1,
-                pose,
-                config.as_ref(),
-                cmd1,
-                u,
-                state.arc_length + ds,
-                k + 1,
-            );
+            state = make_state(t1, pose, config, cmd1, u, state.arc_length + ds, k + 1);
             sink(&state);
         }
         Ok(state)
@@ -544,7 +547,7 @@ fn attitude_of(config: Option<&Configuration>) -> Attitude {
 fn make_state(
     t: f64,
     pose: Pose3,
-    config: Option<&Configuration>,
+    config: Option<Configuration>,
     cmd: BodyVelocity,
     u: BodyVelocity,
     arc_length: f64,
@@ -554,9 +557,9 @@ fn make_state(
         t,
         x: pose.x,
         y: pose.y,
-        z: config.map_or(0.0, |c| c.z),
-        roll: config.map_or(0.0, |c| c.roll),
-        pitch: config.map_or(0.0, |c| c.pitch),
+        z: config.as_ref().map_or(0.0, |c| c.z),
+        roll: config.as_ref().map_or(0.0, |c| c.roll),
+        pitch: config.as_ref().map_or(0.0, |c| c.pitch),
         yaw: wrap_angle(pose.yaw),
         yaw_unwrapped: pose.yaw,
         v_cmd: cmd.v,
@@ -565,7 +568,7 @@ fn make_state(
         omega: u.omega,
         arc_length,
         step,
-        configuration: config.copied(),
+        configuration: config,
     }
 }
 
