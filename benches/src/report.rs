@@ -228,8 +228,8 @@ pub fn markdown(r: &Results) -> String {
             JacobianStrategy::FiniteDifference =>
                 "finite differences of the full model at every iteration (the paper's method)",
             JacobianStrategy::Broyden => "Broyden updates after one finite-difference Jacobian",
-            JacobianStrategy::SurrogateBroyden =>
-                "the structured secant method (flat-terrain surrogate + Broyden-updated terrain term; the default)",
+            JacobianStrategy::Surrogate =>
+                "forward differences of the frozen-attitude surrogate (the last full simulation's attitudes replayed; the default)",
         },
         r.threads,
         r.cpus

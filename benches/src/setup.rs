@@ -48,7 +48,7 @@ pub enum ExperimentError {
     },
     /// A command-line argument is malformed.
     #[error(
-        "{0}\n\nusage: experiment [--quick] [--seed N] [--trials N] [--levels A,B,..] [--jacobian finite-difference|broyden|surrogate-broyden] [--out DIR] [--report FILE] | experiment [--jacobian S] profile-crater [REPEATS]"
+        "{0}\n\nusage: experiment [--quick] [--seed N] [--trials N] [--levels A,B,..] [--jacobian finite-difference|broyden|surrogate] [--out DIR] [--report FILE] | experiment [--jacobian S] profile-crater [REPEATS]"
     )]
     Usage(String),
 }

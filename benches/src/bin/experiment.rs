@@ -38,10 +38,10 @@ fn main_inner() -> Result<(), ExperimentError> {
                 jacobian = match v.as_str() {
                     "finite-difference" => JacobianStrategy::FiniteDifference,
                     "broyden" => JacobianStrategy::Broyden,
-                    "surrogate-broyden" => JacobianStrategy::SurrogateBroyden,
+                    "surrogate" => JacobianStrategy::Surrogate,
                     _ => {
                         return Err(ExperimentError::Usage(format!(
-                            "--jacobian: `{v}` is not finite-difference, broyden or surrogate-broyden"
+                            "--jacobian: `{v}` is not finite-difference, broyden or surrogate"
                         )));
                     }
                 };

@@ -4,7 +4,7 @@ use roughtraj_actuator::{ActuationModel, Attitude, BodyVelocity};
 use roughtraj_suspension::{
     Configuration, MAX_WHEELS, PlanarPose, SettleError, Settler, Suspension,
 };
-use roughtraj_terrain::Terrain;
+use roughtraj_terrain::{Plane, Terrain};
 
 use crate::{Controls, ForwardError};
 
@@ -230,6 +230,8 @@ pub struct Simulator<S: Suspension, A: ActuationModel> {
     actuation: A,
     options: SimOptions,
     steering: [f64; MAX_WHEELS],
+    /// Set while a frozen-attitude replay runs (no settles).
+    replaying: bool,
 }
 
 impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
@@ -245,6 +247,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             actuation,
             options,
             steering: [0.0; MAX_WHEELS],
+            replaying: false,
         })
     }
 
@@ -317,7 +320,34 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         controls: &C,
         steps: Option<usize>,
     ) -> Result<VehicleState, ForwardError> {
-        self.run(terrain, start, controls, steps, &mut |_| {})
+        self.run(terrain, start, controls, steps, None, &mut |_| {})
+    }
+
+    /// Simulates the *frozen-attitude* model and returns the terminal state: the suspension is
+    /// not settled; instead step k (from t_k to t_{k+1}) sees the attitude `attitudes[k]` (the
+    /// last entry repeats if the slice is shorter; RK4 and midpoint stages interpolate between
+    /// k and k + 1). With the attitudes a full simulation of the same step count recorded, an
+    /// Euler replay of the same controls reproduces that simulation's motion exactly; for
+    /// nearby controls it is the full model with the terrain's attitude held along time — the
+    /// inverse solver differentiates it as a cheap surrogate. The terrain is not queried.
+    ///
+    /// # Errors
+    /// As [`Simulator::simulate_terminal`]; [`ForwardError::InvalidDuration`] when `attitudes`
+    /// is empty.
+    pub fn simulate_terminal_replaying<C: Controls>(
+        &mut self,
+        start: &StartState,
+        controls: &C,
+        steps: Option<usize>,
+        attitudes: &[Attitude],
+    ) -> Result<VehicleState, ForwardError> {
+        if attitudes.is_empty() {
+            return Err(ForwardError::InvalidDuration {
+                duration: controls.duration(),
+            });
+        }
+        let flat = Plane::FLAT;
+        self.run(&flat, start, controls, steps, Some(attitudes), &mut |_| {})
     }
 
     /// Simulates and hands every sample (the start included) to `sink` as it is computed;
@@ -331,7 +361,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         steps: Option<usize>,
         sink: &mut dyn FnMut(&VehicleState),
     ) -> Result<VehicleState, ForwardError> {
-        self.run(terrain, start, controls, steps, sink)
+        self.run(terrain, start, controls, steps, None, sink)
     }
 
     /// Simulates and records every step.
@@ -347,7 +377,9 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             None => self.step_count(controls)?,
         };
         let mut samples = Vec::with_capacity(n + 1);
-        self.run(terrain, start, controls, Some(n), &mut |s| samples.push(*s))?;
+        self.run(terrain, start, controls, Some(n), None, &mut |s| {
+            samples.push(*s)
+        })?;
         let suspension = self.settler.suspension();
         Ok(Trajectory {
             samples,
@@ -364,7 +396,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         step: usize,
         t: f64,
     ) -> Result<Option<Configuration>, ForwardError> {
-        if self.options.terrain_mode == TerrainMode::Flat {
+        if self.options.terrain_mode == TerrainMode::Flat || self.replaying {
             return Ok(None);
         }
         let n_wheels = self.settler.suspension().wheel_count();
@@ -393,6 +425,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         start: &StartState,
         controls: &C,
         steps: Option<usize>,
+        replay: Option<&[Attitude]>,
         sink: &mut dyn FnMut(&VehicleState),
     ) -> Result<VehicleState, ForwardError> {
         let p = start.pose;
@@ -425,6 +458,43 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             })?;
         let identity = self.actuation.is_identity();
         let integrator = self.options.integrator;
+        self.replaying = replay.is_some();
+        // The attitude of step k at fraction w of it: the settled one, or the replayed one.
+        let replayed = |k: usize, w: f64| -> Option<Attitude> {
+            let a = replay?;
+            let at = |i: usize| a.get(i).or(a.last()).copied().unwrap_or_default();
+            let (a0, a1) = (at(k), at(k + 1));
+            Some(if w == 0.0 {
+                a0
+            } else {
+                Attitude {
+                    roll: a0.roll + (a1.roll - a0.roll) * w,
+                    pitch: a0.pitch + (a1.pitch - a0.pitch) * w,
+                }
+            })
+        };
+        let result = self.run_steps(
+            terrain, start, controls, n, dt, identity, integrator, &replayed, sink,
+        );
+        self.replaying = false;
+        result
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_steps<T: Terrain + ?Sized, C: Controls>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        controls: &C,
+        n: usize,
+        dt: f64,
+        identity: bool,
+        integrator: Integrator,
+        replayed: &dyn Fn(usize, f64) -> Option<Attitude>,
+        sink: &mut dyn FnMut(&VehicleState),
+    ) -> Result<VehicleState, ForwardError> {
+        let p = start.pose;
+        let t_f = controls.duration();
 
         let mut pose = Pose3 {
             x: p.x,
@@ -443,7 +513,8 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             let t0 = k as f64 * dt;
             let t1 = if k + 1 == n { t_f } else { (k + 1) as f64 * dt };
             let h = t1 - t0;
-            let attitude = attitude_of(state.configuration.as_ref());
+            let attitude =
+                replayed(k, 0.0).unwrap_or_else(|| attitude_of(state.configuration.as_ref()));
             let cmd1 = controls.command(t1);
             let u1 = self.actuation.step(h, cmd1, attitude).map_err(|source| {
                 ForwardError::Actuation {
@@ -478,7 +549,8 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         k + 1,
                         t0 + 0.5 * h,
                     )?;
-                    let r2 = rate(pm, attitude_of(cm.as_ref()), um);
+                    let am = replayed(k, 0.5).unwrap_or_else(|| attitude_of(cm.as_ref()));
+                    let r2 = rate(pm, am, um);
                     (advance(pose, r2, h), um.v.abs() * h)
                 }
                 Integrator::Rk4 => {
@@ -487,13 +559,16 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let k1 = rate(pose, attitude, u);
                     let p2 = advance(pose, k1, 0.5 * h);
                     let c2 = self.settle(terrain, p2, state.configuration.as_ref(), k + 1, tm)?;
-                    let k2 = rate(p2, attitude_of(c2.as_ref()), um);
+                    let a2 = replayed(k, 0.5).unwrap_or_else(|| attitude_of(c2.as_ref()));
+                    let k2 = rate(p2, a2, um);
                     let p3 = advance(pose, k2, 0.5 * h);
                     let c3 = self.settle(terrain, p3, c2.as_ref(), k + 1, tm)?;
-                    let k3 = rate(p3, attitude_of(c3.as_ref()), um);
+                    let a3 = replayed(k, 0.5).unwrap_or_else(|| attitude_of(c3.as_ref()));
+                    let k3 = rate(p3, a3, um);
                     let p4 = advance(pose, k3, h);
                     let c4 = self.settle(terrain, p4, c3.as_ref(), k + 1, t1)?;
-                    let k4 = rate(p4, attitude_of(c4.as_ref()), u1);
+                    let a4 = replayed(k, 1.0).unwrap_or_else(|| attitude_of(c4.as_ref()));
+                    let k4 = rate(p4, a4, u1);
                     let r = Rate {
                         dx: (k1.dx + 2.0 * k2.dx + 2.0 * k3.dx + k4.dx) / 6.0,
                         dy: (k1.dy + 2.0 * k2.dy + 2.0 * k3.dy + k4.dy) / 6.0,

@@ -40,14 +40,16 @@ pub enum JacobianStrategy {
     /// updates from each accepted step; exact again whenever the scaled residual fails to halve
     /// or a step fails.
     Broyden,
-    /// J(p) = S(p) + B: S the forward-difference Jacobian of the flat-terrain model with the
-    /// same actuation at p (a surrogate: no suspension to settle, ~20× cheaper per simulation),
-    /// B a Broyden-updated estimate of the terrain's contribution (the Jacobian of
-    /// r(p) − r_flat(p), zero at first): a structured secant method. Every full-model
-    /// simulation is then a Newton step; the full model is differentiated only when progress
-    /// stalls or a step fails. The default.
+    /// Forward differences of a cheap surrogate of the full model at every iteration: the
+    /// *frozen-attitude* model, which replays the roll and pitch the last full simulation
+    /// recorded step by step instead of settling the suspension (~20–40× cheaper per
+    /// simulation; for Euler steps it reproduces that simulation's motion exactly, and misses
+    /// only how the attitude changes with the path). Without such a recording, the flat-terrain
+    /// model plus a Broyden-updated estimate of the terrain's contribution (a structured secant
+    /// method). Every full-model simulation is then a Newton step; the full model is
+    /// differentiated only when progress stalls or a step fails. The default.
     #[default]
-    SurrogateBroyden,
+    Surrogate,
 }
 
 /// Settings of the generator.
@@ -489,6 +491,12 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                         p,
                         steps,
                         state: *state,
+                        attitudes: m
+                            .trajectory
+                            .samples
+                            .iter()
+                            .map(|s| roughtraj_actuator::Attitude::new(s.roll, s.pitch))
+                            .collect(),
                     }
                 }),
                 _ => None,
@@ -693,7 +701,7 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
     known: Option<KnownEvaluation>,
     known_trajectory: Option<&Trajectory>,
 ) -> Result<(Stage, Option<Trajectory>), InverseError> {
-    let initial_params = known.map(|k| k.p);
+    let initial_params = known.as_ref().map(|k| k.p);
     let n = controls.params().len();
     let m = components.len();
     let tol: Vec<f64> = components.iter().map(|c| tolerances.of(*c)).collect();
@@ -721,7 +729,7 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
     problem = match jacobian {
         None | Some(JacobianStrategy::FiniteDifference) => problem,
         Some(JacobianStrategy::Broyden) => problem.with_broyden(),
-        Some(JacobianStrategy::SurrogateBroyden) => problem.with_surrogate(),
+        Some(JacobianStrategy::Surrogate) => problem.with_surrogate(),
     };
     if record {
         problem = problem.recording();

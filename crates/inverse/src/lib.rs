@@ -17,20 +17,21 @@
 //!
 //! # Jacobians ([`JacobianStrategy`])
 //! A forward-difference Jacobian costs n full-model simulations per iteration, most of a solve's
-//! time. The default 3D solve instead uses a *structured secant* method: J(p) = S(p) + B, with
-//! S(p) the forward-difference Jacobian of the flat-terrain model with the same actuation (the
-//! same simulator with the terrain switched off: no suspension to settle, ~20× cheaper), and B a
-//! Broyden-updated estimate of the terrain's contribution, the Jacobian of
-//! d(p) = r(p) − r_flat(p): after an accepted step s with Δd = d(p + s) − d(p),
-//!
-//! B ← B + (Δd − B s)(D²s)ᵀ / (sᵀD²s),  D = diag(1 / finite-difference step),
-//!
-//! so B satisfies the secant condition on d. Every full-model simulation is then a Newton step;
-//! the full model is differentiated only when the scaled residual fails to shrink by 20% or a
-//! step fails (the solver then retries from the same point with an exact Jacobian). The
-//! residuals are always the full model's, so the answer meets the same tolerances; what changes
-//! is how many simulations it takes. `FiniteDifference` (the paper's method) and plain
-//! `Broyden` are selectable; `cargo xtask experiment --jacobian …` compares them.
+//! time. The default 3D solve differentiates a cheap surrogate instead: the *frozen-attitude*
+//! model, the full model with the suspension replaced by the roll and pitch that the last full
+//! simulation (at the current point) recorded, replayed step by step. It needs no settles (~20–40×
+//! cheaper per simulation), reproduces that simulation's motion exactly for Euler steps, and
+//! misses only how the attitude would change with the path, so Newton's steps on its Jacobian
+//! converge nearly as fast as on the exact one. Every full-model simulation is then a Newton
+//! step; the full model is differentiated only when the scaled residual fails to shrink by 20% or
+//! a step fails (the Newton engine's `refresh_jacobian` hook then retries from the same point
+//! with the exact Jacobian). Without a recording the surrogate is the flat-terrain model with the
+//! same actuation, plus a Broyden-updated estimate B of the terrain's contribution, the Jacobian
+//! of d(p) = r(p) − r_flat(p): after an accepted step s, B ← B + (Δd − B s)(D²s)ᵀ/(sᵀD²s) with
+//! D = diag(1 / finite-difference step). The residuals are always the full model's, so the answer
+//! meets the same tolerances; what changes is how many simulations it takes.
+//! `FiniteDifference` (the paper's method) and plain `Broyden` are selectable;
+//! `cargo xtask experiment --jacobian …` compares them.
 //!
 //! The 3D solve's first evaluation is the drive of the flat solution that [`FlatMiss`] reports
 //! (not simulated twice), and the returned trajectory is the last evaluation's recording.

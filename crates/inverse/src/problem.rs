@@ -3,7 +3,7 @@
 //! finite differences of the forward model (paper eq. 4) with the step count held fixed, or by
 //! Broyden's rank-one updates between them.
 
-use roughtraj_actuator::ActuationModel;
+use roughtraj_actuator::{ActuationModel, Attitude};
 use roughtraj_forward::{
     Controls, ForwardError, MAX_PARAMS, PolynomialControls, SimOptions, Simulator, StartState,
     TerrainMode, VehicleState,
@@ -40,11 +40,13 @@ enum Strategy {
     /// Forward differences at the first call, then Broyden's rank-one updates from each
     /// accepted step; exact again when progress stalls or a step fails.
     Broyden,
-    /// J(p) = S(p) + B: S the forward-difference Jacobian of the flat-terrain model with the
-    /// same actuation (the same simulator with the terrain switched off: no suspension, ~100×
-    /// cheaper), B a Broyden-updated estimate of the Jacobian of the difference
-    /// d(p) = r(p) − r_flat(p), i.e. of the terrain's effect alone (a structured secant
-    /// method). Exact (and B reset to J − S) when progress stalls.
+    /// J(p) = S(p) + B with S the forward-difference Jacobian of a cheap surrogate of the full
+    /// model at p. The surrogate is the frozen-attitude model (the attitudes the last full
+    /// simulation at p recorded, replayed step by step: no settles; B = 0) when that recording
+    /// is at hand, which it is throughout the default 3D solve; otherwise the flat-terrain model
+    /// with the same actuation, with B a Broyden-updated estimate of the Jacobian of the
+    /// terrain's effect d(p) = r(p) − r_flat(p) (a structured secant method). Exact (and B
+    /// reset to J − S) when progress stalls.
     Surrogate,
 }
 
@@ -58,11 +60,13 @@ struct Correction {
 }
 
 /// A residual evaluation whose result is already known (the drive of the flat solution).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct KnownEvaluation {
     pub p: [f64; MAX_PARAMS],
     pub steps: usize,
     pub state: VehicleState,
+    /// The attitude of every sample of that evaluation (for the frozen-attitude surrogate).
+    pub attitudes: Vec<Attitude>,
 }
 
 pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> {
@@ -94,6 +98,13 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     record: bool,
     recorded: Vec<VehicleState>,
     recorded_p: Option<[f64; MAX_PARAMS]>,
+    /// The attitudes of the last full-model residual evaluation, and where it was.
+    attitudes: Vec<Attitude>,
+    attitudes_p: Option<[f64; MAX_PARAMS]>,
+    /// Simulations run the frozen-attitude model (while the surrogate is differentiated).
+    replaying: bool,
+    /// Whether the last surrogate Jacobian was the frozen-attitude one (else flat-terrain).
+    replayed_last: bool,
     /// Forward simulations run.
     pub evaluations: usize,
     /// Jacobians by finite differences of the full model.
@@ -148,6 +159,10 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
             record: false,
             recorded: Vec::new(),
             recorded_p: None,
+            attitudes: Vec::new(),
+            attitudes_p: None,
+            replaying: false,
+            replayed_last: false,
             evaluations: 0,
             exact_jacobians: 0,
             approximate_jacobians: 0,
@@ -216,24 +231,43 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
                 .filter(|k| k.steps == n && k.p.get(..p.len()) == Some(p)),
             Some(_) => None,
         };
+        let mut at = [f64::NAN; MAX_PARAMS];
+        at[..p.len()].copy_from_slice(p);
         let state = match known {
-            Some(k) => k.state,
+            Some(k) => {
+                self.attitudes = k.attitudes;
+                self.attitudes_p = (!self.attitudes.is_empty()).then_some(at);
+                k.state
+            }
+            None if self.replaying => {
+                self.evaluations += 1;
+                self.sim.simulate_terminal_replaying(
+                    self.start,
+                    &self.controls,
+                    Some(n),
+                    &self.attitudes,
+                )?
+            }
             None => {
                 self.evaluations += 1;
                 if record {
                     self.recorded_p = None;
+                    self.attitudes_p = None;
                     self.recorded.clear();
-                    let buffer = &mut self.recorded;
+                    self.attitudes.clear();
+                    let (buffer, attitudes) = (&mut self.recorded, &mut self.attitudes);
                     let state = self.sim.simulate_with(
                         self.terrain,
                         self.start,
                         &self.controls,
                         Some(n),
-                        &mut |s| buffer.push(*s),
+                        &mut |s| {
+                            buffer.push(*s);
+                            attitudes.push(Attitude::new(s.roll, s.pitch));
+                        },
                     )?;
-                    let mut at = [f64::NAN; MAX_PARAMS];
-                    at[..p.len()].copy_from_slice(p);
                     self.recorded_p = Some(at);
+                    self.attitudes_p = Some(at);
                     state
                 } else {
                     self.sim
@@ -352,10 +386,18 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         m: usize,
     ) -> Result<([f64; MAX_CONSTRAINTS], JacobianBuffer), ForwardError> {
         let options = *self.sim.options();
-        self.sim.set_options(SimOptions {
-            terrain_mode: TerrainMode::Flat,
-            ..options
-        })?;
+        // The frozen-attitude model when the attitudes of a full simulation at p are at hand
+        // (the default 3D solve records them), else the flat-terrain model.
+        self.replaying = self
+            .attitudes_p
+            .is_some_and(|a| a.get(..p.len()) == Some(p));
+        self.replayed_last = self.replaying;
+        if !self.replaying {
+            self.sim.set_options(SimOptions {
+                terrain_mode: TerrainMode::Flat,
+                ..options
+            })?;
+        }
         let saved = (self.last_r, self.evaluations);
         let result = (|| {
             let mut r_flat = [0.0; MAX_CONSTRAINTS];
@@ -368,6 +410,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         // Surrogate simulations are counted apart from the full model's.
         self.surrogate_evaluations += self.evaluations - saved.1;
         (self.last_r, self.evaluations) = saved;
+        self.replaying = false;
         self.sim.set_options(options)?;
         self.controls.set_params(p)?;
         result
@@ -399,7 +442,11 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         let (jacobian, b) = if approximate {
             let b = match &previous {
                 None => Some([0.0; MAX_CONSTRAINTS * MAX_PARAMS]),
+                // The frozen-attitude model already carries the terrain's attitude: no
+                // correction term (measured: a secant one only slows it down).
+                Some(_) if self.replayed_last => Some([0.0; MAX_CONSTRAINTS * MAX_PARAMS]),
                 Some(c) => {
+                    // The change of the flat surrogate's terrain term over the step.
                     let mut y = [0.0; MAX_CONSTRAINTS];
                     for i in 0..m {
                         y[i] = d[i] - c.d[i];

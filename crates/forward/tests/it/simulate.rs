@@ -341,3 +341,73 @@ fn invalid_inputs_are_typed_errors() {
     ));
     let _ = RockerBogie::rocky7().wheel_count();
 }
+
+#[test]
+fn replaying_the_recorded_attitudes_reproduces_the_full_euler_motion() {
+    use roughtraj_actuator::Attitude;
+    use roughtraj_forward::Controls;
+    // On a wavy terrain with slope-dependent slip (the actuation sees the attitude too), the
+    // frozen-attitude model fed the attitudes a full Euler simulation recorded moves exactly
+    // as that simulation did, and for perturbed controls it tracks the full model's change far
+    // better than the flat model does.
+    let waves = roughtraj_terrain::Wave::new(0.15, 1.6, 1.1, 0.3, 0.7).unwrap();
+    let actuation = Actuation::rocky7(&Rocky7Actuation {
+        slip: roughtraj_actuator::SlipSpec::Slope {
+            k: 1.0,
+            n: 2.0,
+            c: 0.02,
+        },
+        ..Default::default()
+    })
+    .unwrap();
+    let mut sim = rocky7_sim(actuation, SimOptions::default());
+    let c = PolynomialControls::cubic_linear(0.8, 0.1, [0.1, -0.02, 0.001, 0.0], 4.0).unwrap();
+    let s = start(0.8, 0.1);
+    let full = sim.simulate_trajectory(&waves, &s, &c, None).unwrap();
+    let attitudes: Vec<Attitude> = full
+        .samples
+        .iter()
+        .map(|x| Attitude::new(x.roll, x.pitch))
+        .collect();
+    assert!(
+        attitudes.iter().any(|a| a.pitch.abs() > 0.05),
+        "the terrain tilts the rover"
+    );
+    let n = full.samples.len() - 1;
+    let replay = sim
+        .simulate_terminal_replaying(&s, &c, Some(n), &attitudes)
+        .unwrap();
+    let end = full.terminal().unwrap();
+    assert_eq!((replay.x, replay.y, replay.yaw), (end.x, end.y, end.yaw));
+    assert!(replay.configuration.is_none());
+    let level = [Attitude::default()];
+    let flat = sim
+        .simulate_terminal_replaying(&s, &c, Some(n), &level)
+        .unwrap();
+    let terrain_effect = (flat.x - end.x).hypot(flat.y - end.y);
+    assert!(terrain_effect > 0.01, "{terrain_effect}");
+    let mut perturbed = c;
+    let mut p = c.params().to_vec();
+    p[0] += 0.01;
+    perturbed.set_params(&p).unwrap();
+    let full_p = sim
+        .simulate_terminal(&waves, &s, &perturbed, Some(n))
+        .unwrap();
+    let replay_p = sim
+        .simulate_terminal_replaying(&s, &perturbed, Some(n), &attitudes)
+        .unwrap();
+    let flat_p = sim
+        .simulate_terminal_replaying(&s, &perturbed, Some(n), &level)
+        .unwrap();
+    let d_full = (full_p.x - end.x, full_p.y - end.y);
+    let miss = |a: &roughtraj_forward::VehicleState, b: &roughtraj_forward::VehicleState| {
+        ((a.x - b.x) - d_full.0).hypot((a.y - b.y) - d_full.1)
+    };
+    let (m_replay, m_flat) = (miss(&replay_p, &replay), miss(&flat_p, &flat));
+    assert!(m_replay < 0.5 * m_flat, "{m_replay} vs {m_flat}");
+    assert!(
+        sim.simulate_terminal_replaying(&s, &c, Some(n), &[])
+            .is_err(),
+        "no attitudes is an error"
+    );
+}

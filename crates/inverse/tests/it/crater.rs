@@ -103,7 +103,7 @@ fn every_jacobian_strategy_reaches_the_goal_and_the_surrogate_needs_fewest_simul
         for strategy in [
             JacobianStrategy::FiniteDifference,
             JacobianStrategy::Broyden,
-            JacobianStrategy::SurrogateBroyden,
+            JacobianStrategy::Surrogate,
         ] {
             let mut generator = make();
             let mut options = generator.options().clone();
@@ -130,7 +130,7 @@ fn every_jacobian_strategy_reaches_the_goal_and_the_surrogate_needs_fewest_simul
                     assert!(stage.exact_jacobians >= 1, "the first one is exact");
                     assert_eq!(stage.surrogate_simulations, 0);
                 }
-                JacobianStrategy::SurrogateBroyden => {
+                JacobianStrategy::Surrogate => {
                     // One flat-model residual and n probes per Jacobian.
                     assert_eq!(
                         stage.surrogate_simulations,
