@@ -146,9 +146,9 @@ pub struct Stage {
     pub simulations: usize,
     /// Jacobians by finite differences of the full model.
     pub exact_jacobians: usize,
-    /// Jacobians by Broyden updates, or from the flat-terrain surrogate model.
+    /// Jacobians by Broyden updates, or from the surrogate model.
     pub approximate_jacobians: usize,
-    /// Simulations of the flat-terrain surrogate model (for its Jacobian).
+    /// Simulations of the surrogate model (frozen-attitude or flat-terrain; for its Jacobians).
     pub surrogate_simulations: usize,
     /// Terminal error of the returned controls (achieved − goal).
     pub error: TerminalError,

@@ -111,7 +111,7 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     pub exact_jacobians: usize,
     /// Jacobians by a Broyden update or the surrogate strategy.
     pub approximate_jacobians: usize,
-    /// Simulations of the flat-terrain surrogate.
+    /// Simulations of the surrogate model (frozen-attitude or flat-terrain).
     pub surrogate_evaluations: usize,
 }
 
@@ -176,7 +176,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         self
     }
 
-    /// Use the flat-terrain surrogate's Jacobian plus a secant correction (see [`Strategy`]).
+    /// Use the surrogate model's Jacobians (see [`Strategy::Surrogate`]).
     pub fn with_surrogate(mut self) -> Self {
         self.strategy = Strategy::Surrogate;
         self
@@ -377,7 +377,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         })
     }
 
-    /// The flat-terrain surrogate at `p` (the last evaluated point): its residuals and its
+    /// The surrogate at `p` (the last evaluated point): its residuals and its
     /// forward-difference Jacobian, with the step count of the last evaluation. The simulator
     /// runs with the terrain switched off and is restored afterwards, whatever happens.
     fn surrogate_at(
