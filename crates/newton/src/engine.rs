@@ -228,6 +228,8 @@ where
             if problem.refresh_jacobian() {
                 match evaluate(problem, p, b.r, counts) {
                     Probe::Finite => {
+                        // The same point; its merit again, in case r(p) is not bit-reproducible.
+                        phi = merit(b.r, v.weights);
                         retry = true;
                         continue $outer;
                     }
