@@ -44,10 +44,9 @@ pub enum JacobianStrategy {
     /// *frozen-attitude* model, which replays the roll and pitch the last full simulation
     /// recorded step by step instead of settling the suspension (~20–40× cheaper per
     /// simulation; for Euler steps it reproduces that simulation's motion exactly, and misses
-    /// only how the attitude changes with the path). Without such a recording, the flat-terrain
-    /// model plus a Broyden-updated estimate of the terrain's contribution (a structured secant
-    /// method). Every full-model simulation is then a Newton step; the full model is
-    /// differentiated only when progress stalls or a step fails. The default.
+    /// only how the attitude changes with the path). Every full-model simulation is then a
+    /// Newton step; the full model is differentiated only when progress stalls or a step
+    /// fails. The default.
     #[default]
     Surrogate,
 }

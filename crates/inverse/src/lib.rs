@@ -25,12 +25,10 @@
 //! converge nearly as fast as on the exact one. Every full-model simulation is then a Newton
 //! step; the full model is differentiated only when the scaled residual fails to shrink by 20% or
 //! a step fails (the Newton engine's `refresh_jacobian` hook then retries from the same point
-//! with the exact Jacobian). Without a recording the surrogate is the flat-terrain model with the
-//! same actuation, plus a Broyden-updated estimate B of the terrain's contribution, the Jacobian
-//! of d(p) = r(p) − r_flat(p): after an accepted step s, B ← B + (Δd − B s)(D²s)ᵀ/(sᵀD²s) with
-//! D = diag(1 / finite-difference step). The residuals are always the full model's, so the answer
-//! meets the same tolerances; what changes is how many simulations it takes.
-//! `FiniteDifference` (the paper's method) and plain `Broyden` are selectable;
+//! with the exact Jacobian). The residuals are always the full model's, so the answer meets the
+//! same tolerances; what changes is how many simulations it takes.
+//! `FiniteDifference` (the paper's method) and `Broyden` (one finite-difference Jacobian, then
+//! rank-one updates B ← B + (Δr − B s)(D²s)ᵀ/(sᵀD²s), D = diag(1 / probe size)) are selectable;
 //! `cargo xtask experiment --jacobian …` compares them.
 //!
 //! The 3D solve's first evaluation is the drive of the flat solution that [`FlatMiss`] reports

@@ -5,8 +5,7 @@
 
 use roughtraj_actuator::{ActuationModel, Attitude};
 use roughtraj_forward::{
-    Controls, ForwardError, MAX_PARAMS, PolynomialControls, SimOptions, Simulator, StartState,
-    TerrainMode, VehicleState,
+    Controls, ForwardError, MAX_PARAMS, PolynomialControls, Simulator, StartState, VehicleState,
 };
 use roughtraj_newton::{JacobianMut, Problem};
 use roughtraj_suspension::Suspension;
@@ -40,23 +39,11 @@ enum Strategy {
     /// Forward differences at the first call, then Broyden's rank-one updates from each
     /// accepted step; exact again when progress stalls or a step fails.
     Broyden,
-    /// J(p) = S(p) + B with S the forward-difference Jacobian of a cheap surrogate of the full
-    /// model at p. The surrogate is the frozen-attitude model (the attitudes the last full
-    /// simulation at p recorded, replayed step by step: no settles; B = 0) when that recording
-    /// is at hand, which it is throughout the default 3D solve; otherwise the flat-terrain model
-    /// with the same actuation, with B a Broyden-updated estimate of the Jacobian of the
-    /// terrain's effect d(p) = r(p) − r_flat(p) (a structured secant method). Exact (and B
-    /// reset to J − S) when progress stalls.
+    /// Forward differences of the frozen-attitude model at p: the attitudes the full simulation
+    /// at p recorded, replayed step by step (no settles). Exact when progress stalls, a step
+    /// fails, or no recording at p is at hand (the 3D solve records every residual evaluation,
+    /// so in practice only the first two apply).
     Surrogate,
-}
-
-/// The surrogate strategy's state at the last Jacobian.
-#[derive(Debug, Clone, Copy)]
-struct Correction {
-    b: JacobianBuffer,
-    p: [f64; MAX_PARAMS],
-    d: [f64; MAX_CONSTRAINTS],
-    r: [f64; MAX_CONSTRAINTS],
 }
 
 /// A residual evaluation whose result is already known (the drive of the flat solution).
@@ -81,8 +68,8 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     pub min_duration: f64,
     /// How Jacobians are obtained.
     strategy: Strategy,
-    /// The surrogate strategy's secant correction, where it was taken.
-    correction: Option<Correction>,
+    /// The surrogate strategy: the residuals where it last handed out a Jacobian.
+    surrogate_r: Option<[f64; MAX_CONSTRAINTS]>,
     /// Tolerances of the components, for the progress test.
     tolerances: [f64; MAX_CONSTRAINTS],
     /// The result of the first residual evaluation, if known beforehand.
@@ -103,8 +90,6 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     attitudes_p: Option<[f64; MAX_PARAMS]>,
     /// Simulations run the frozen-attitude model (while the surrogate is differentiated).
     replaying: bool,
-    /// Whether the last surrogate Jacobian was the frozen-attitude one (else flat-terrain).
-    replayed_last: bool,
     /// Forward simulations run.
     pub evaluations: usize,
     /// Jacobians by finite differences of the full model.
@@ -146,7 +131,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
             fd_effect,
             min_duration,
             strategy: Strategy::Exact,
-            correction: None,
+            surrogate_r: None,
             tolerances: tol,
             known: None,
             approximation: None,
@@ -162,7 +147,6 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
             attitudes: Vec::new(),
             attitudes_p: None,
             replaying: false,
-            replayed_last: false,
             evaluations: 0,
             exact_jacobians: 0,
             approximate_jacobians: 0,
@@ -377,41 +361,36 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         })
     }
 
-    /// The surrogate at `p` (the last evaluated point): its residuals and its
-    /// forward-difference Jacobian, with the step count of the last evaluation. The simulator
-    /// runs with the terrain switched off and is restored afterwards, whatever happens.
+    /// The frozen-attitude surrogate's forward-difference Jacobian at `p` (the last evaluated
+    /// point), with the step count of the last evaluation; None when the attitudes recorded
+    /// there are not at hand.
     fn surrogate_at(
         &mut self,
         p: &[f64],
         m: usize,
-    ) -> Result<([f64; MAX_CONSTRAINTS], JacobianBuffer), ForwardError> {
-        let options = *self.sim.options();
-        // The frozen-attitude model when the attitudes of a full simulation at p are at hand
-        // (the default 3D solve records them), else the flat-terrain model.
-        self.replaying = self
+    ) -> Result<Option<JacobianBuffer>, ForwardError> {
+        if !self
             .attitudes_p
-            .is_some_and(|a| a.get(..p.len()) == Some(p));
-        self.replayed_last = self.replaying;
-        if !self.replaying {
-            self.sim.set_options(SimOptions {
-                terrain_mode: TerrainMode::Flat,
-                ..options
-            })?;
+            .is_some_and(|a| a.get(..p.len()) == Some(p))
+        {
+            return Ok(None);
         }
+        self.replaying = true;
         let saved = (self.last_r, self.evaluations);
         let result = (|| {
-            let mut r_flat = [0.0; MAX_CONSTRAINTS];
-            self.evaluate(p, Some(self.steps), &mut r_flat[..m], false)?;
-            self.last_r = r_flat;
+            // The replay's own residuals at p are the base of its differences (for Euler steps
+            // they equal the full model's; for RK4 and midpoint nearly).
+            let mut r_replay = [0.0; MAX_CONSTRAINTS];
+            self.evaluate(p, Some(self.steps), &mut r_replay[..m], false)?;
+            self.last_r = r_replay;
             let mut jacobian = [0.0; MAX_CONSTRAINTS * MAX_PARAMS];
             self.finite_difference(p, &mut jacobian[..m * p.len()], m)?;
-            Ok((r_flat, jacobian))
+            Ok(Some(jacobian))
         })();
         // Surrogate simulations are counted apart from the full model's.
         self.surrogate_evaluations += self.evaluations - saved.1;
         (self.last_r, self.evaluations) = saved;
         self.replaying = false;
-        self.sim.set_options(options)?;
         self.controls.set_params(p)?;
         result
     }
@@ -431,62 +410,17 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         m: usize,
         force_exact: bool,
     ) -> Result<(JacobianBuffer, bool), ForwardError> {
-        let n = p.len();
-        let (r_flat, s) = self.surrogate_at(p, m)?;
-        let mut d = [0.0; MAX_CONSTRAINTS];
-        for i in 0..m {
-            d[i] = self.last_r[i] - r_flat[i];
-        }
-        let previous = self.correction;
-        let approximate = !force_exact && self.progressing(previous.as_ref().map(|c| &c.r));
-        let (jacobian, b) = if approximate {
-            let b = match &previous {
-                None => Some([0.0; MAX_CONSTRAINTS * MAX_PARAMS]),
-                // The frozen-attitude model already carries the terrain's attitude: no
-                // correction term (measured: a secant one only slows it down).
-                Some(_) if self.replayed_last => Some([0.0; MAX_CONSTRAINTS * MAX_PARAMS]),
-                Some(c) => {
-                    // The change of the flat surrogate's terrain term over the step.
-                    let mut y = [0.0; MAX_CONSTRAINTS];
-                    for i in 0..m {
-                        y[i] = d[i] - c.d[i];
-                    }
-                    self.secant_update(&c.b, &c.p, p, &y[..m], m)
-                }
-            };
-            match b {
-                Some(b) => {
-                    let mut j = s;
-                    for (x, c) in j[..m * n].iter_mut().zip(&b[..m * n]) {
-                        *x += c;
-                    }
-                    (Some(j), b)
-                }
-                None => (None, [0.0; MAX_CONSTRAINTS * MAX_PARAMS]),
-            }
+        let trusted = !force_exact && self.progressing(self.surrogate_r.as_ref());
+        let surrogate = if trusted {
+            self.surrogate_at(p, m)?
         } else {
-            (None, [0.0; MAX_CONSTRAINTS * MAX_PARAMS])
+            None
         };
-        let (jacobian, b, approximate) = match jacobian {
-            Some(j) => (j, b, true),
-            None => {
-                let j = self.exact(p, m)?;
-                let mut b = j;
-                for (x, s) in b[..m * n].iter_mut().zip(&s[..m * n]) {
-                    *x -= s;
-                }
-                (j, b, false)
-            }
-        };
-        let mut at = [0.0; MAX_PARAMS];
-        at[..n].copy_from_slice(p);
-        self.correction = Some(Correction {
-            b,
-            p: at,
-            d,
-            r: self.last_r,
-        });
-        Ok((jacobian, approximate))
+        self.surrogate_r = Some(self.last_r);
+        match surrogate {
+            Some(j) => Ok((j, true)),
+            None => Ok((self.exact(p, m)?, false)),
+        }
     }
 }
 

@@ -131,10 +131,11 @@ fn every_jacobian_strategy_reaches_the_goal_and_the_surrogate_needs_fewest_simul
                     assert_eq!(stage.surrogate_simulations, 0);
                 }
                 JacobianStrategy::Surrogate => {
-                    // One flat-model residual and n probes per Jacobian.
+                    // One frozen-attitude residual and n probes per surrogate Jacobian.
+                    assert!(stage.approximate_jacobians >= 1);
                     assert_eq!(
                         stage.surrogate_simulations,
-                        (n + 1) * (stage.exact_jacobians + stage.approximate_jacobians)
+                        (n + 1) * stage.approximate_jacobians
                     );
                 }
             }
