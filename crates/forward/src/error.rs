@@ -108,6 +108,11 @@ pub enum ForwardError {
         /// Time, s.
         t: f64,
     },
+    /// A frozen-attitude replay was given no attitudes.
+    #[error(
+        "the frozen-attitude replay got no attitudes: pass the roll and pitch of every sample of a recorded simulation (at least one)"
+    )]
+    NoAttitudes,
 }
 
 impl ForwardError {

@@ -332,8 +332,8 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
     /// inverse solver differentiates it as a cheap surrogate. The terrain is not queried.
     ///
     /// # Errors
-    /// As [`Simulator::simulate_terminal`]; [`ForwardError::InvalidDuration`] when `attitudes`
-    /// is empty.
+    /// As [`Simulator::simulate_terminal`]; [`ForwardError::NoAttitudes`] when `attitudes` is
+    /// empty.
     pub fn simulate_terminal_replaying<C: Controls>(
         &mut self,
         start: &StartState,
@@ -342,9 +342,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         attitudes: &[Attitude],
     ) -> Result<VehicleState, ForwardError> {
         if attitudes.is_empty() {
-            return Err(ForwardError::InvalidDuration {
-                duration: controls.duration(),
-            });
+            return Err(ForwardError::NoAttitudes);
         }
         let flat = Plane::FLAT;
         self.run(&flat, start, controls, steps, Some(attitudes), &mut |_| {})

@@ -405,9 +405,8 @@ fn replaying_the_recorded_attitudes_reproduces_the_full_euler_motion() {
     };
     let (m_replay, m_flat) = (miss(&replay_p, &replay), miss(&flat_p, &flat));
     assert!(m_replay < 0.5 * m_flat, "{m_replay} vs {m_flat}");
-    assert!(
-        sim.simulate_terminal_replaying(&s, &c, Some(n), &[])
-            .is_err(),
-        "no attitudes is an error"
-    );
+    assert!(matches!(
+        sim.simulate_terminal_replaying(&s, &c, Some(n), &[]),
+        Err(ForwardError::NoAttitudes)
+    ));
 }
