@@ -30,7 +30,7 @@ fn forward_crater(c: &mut Criterion) {
         };
         let mut sim =
             Simulator::new(rocky7_settler(), Actuation::rocky7_ideal(), options).expect("sim");
-        let steps = sim.step_count(&controls).expect("steps");
+        let steps = sim.step_count(&terrain, &controls).expect("steps");
         let end = sim
             .simulate_terminal(&terrain, &start, &controls, None)
             .expect("simulates");

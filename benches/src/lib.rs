@@ -34,6 +34,7 @@
 //! ```
 
 pub mod crater;
+pub mod integrators;
 pub mod planar;
 pub mod report;
 pub mod rng;

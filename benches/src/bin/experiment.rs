@@ -49,6 +49,20 @@ fn main_inner() -> Result<(), ExperimentError> {
             "--trials" => trials = Some(parse::<usize>("--trials", args.next())?),
             "--out" => out = Some(PathBuf::from(parse::<String>("--out", args.next())?)),
             "--report" => report = Some(PathBuf::from(parse::<String>("--report", args.next())?)),
+            "integrators" => {
+                let trials = match args.next() {
+                    Some(r) => r.parse().map_err(|_| {
+                        ExperimentError::Usage(format!("integrators: cannot parse `{r}`"))
+                    })?,
+                    None => 100,
+                };
+                let levels = levels
+                    .clone()
+                    .unwrap_or_else(|| roughtraj_benches::run::ROUGHNESS_LEVELS_M.to_vec());
+                let study = roughtraj_benches::integrators::run(20, trials, seed, &levels)?;
+                println!("{}", roughtraj_benches::integrators::markdown(&study));
+                return Ok(());
+            }
             "profile-crater" => {
                 let repeats = match args.next() {
                     Some(r) => r.parse().map_err(|_| {

@@ -38,6 +38,29 @@ pub trait Actuator: Clone + Send + Sync + std::fmt::Debug {
 
     /// True when the output always equals the command (no dynamics at all).
     fn is_identity(&self) -> bool;
+
+    /// The shortest time constant of the model's dynamics (s), if it has any: a lag's τ. The
+    /// forward simulator keeps its steps a fraction of it, so the actuator's response is
+    /// resolved. None by default.
+    fn time_constant(&self) -> Option<f64> {
+        None
+    }
+
+    /// True when the output is a fixed function of the current command (no state that carries
+    /// over a step: identity, saturation). The forward model's integrators keep their full order
+    /// with memoryless actuators. By default, [`Actuator::is_identity`].
+    fn is_memoryless(&self) -> bool {
+        self.is_identity()
+    }
+}
+
+/// The shorter of two optional time constants.
+pub(crate) fn shorter(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, None) => a,
+        (None, b) => b,
+    }
 }
 
 #[inline]
@@ -90,19 +113,44 @@ impl Actuator for Ideal {
     }
 }
 
-/// First-order lag y' = (u − y)/τ, discretised exactly for a command held over the step:
-/// y ← y + (1 − e^(−dt/τ))·(u − y). Stable and exact for any dt.
+/// How a discretised stage reconstructs its input between two steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Hold {
+    /// The step's command held over the whole step (zero-order hold): exact for piecewise
+    /// constant commands, first-order accurate for continuous ones (the output leads by half a
+    /// step).
+    #[default]
+    Zero,
+    /// The command interpolated linearly from the previous step's to this step's (first-order
+    /// hold): exact for piecewise-linear commands, second-order accurate for smooth ones. The
+    /// forward model's commands are polynomials of time, so this is the discretisation that
+    /// converges to the continuous-time lag at the integrator's rate.
+    Linear,
+}
+
+/// First-order lag y' = (u − y)/τ, discretised exactly for the input its [`Hold`] assumes.
+///
+/// Zero-order hold (u held over the step): y ← y + g·(u − y), g = 1 − e^(−dt/τ).
+/// First-order hold (u ramping from the previous command u₀ to u over the step):
+/// y ← y + g·(u₀ − y) + (1 − g·τ/dt)·(u − u₀), the exact solution for that ramp. Both are
+/// stable for any dt and equal when the command is constant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FirstOrderLag {
     tau_s: f64,
+    hold: Hold,
     output: f64,
-    /// Last step size and its gain 1 − e^(−dt/τ) (steps usually repeat the same dt).
+    /// The previous step's command (the ramp's start under first-order hold).
+    input: f64,
+    /// Last step size, its gain 1 − e^(−dt/τ) and ramp gain 1 − g·τ/dt (steps usually repeat
+    /// the same dt).
     cached_dt_s: f64,
     cached_gain: f64,
+    cached_ramp: f64,
 }
 
 impl FirstOrderLag {
-    /// A lag with time constant `tau_s` (s), at rest (output 0).
+    /// A lag with time constant `tau_s` (s), zero-order hold, at rest (output 0).
     ///
     /// # Errors
     /// [`ActuatorError::InvalidTimeConstant`] unless `tau_s` is finite and > 0.
@@ -112,10 +160,20 @@ impl FirstOrderLag {
         }
         Ok(Self {
             tau_s,
+            hold: Hold::Zero,
             output: 0.0,
+            input: 0.0,
             cached_dt_s: f64::NAN,
             cached_gain: 0.0,
+            cached_ramp: 0.0,
         })
+    }
+
+    /// The same lag with another input hold.
+    #[must_use]
+    pub fn with_hold(mut self, hold: Hold) -> Self {
+        self.hold = hold;
+        self
     }
 
     /// The time constant τ (s).
@@ -124,15 +182,29 @@ impl FirstOrderLag {
         self.tau_s
     }
 
+    /// The input hold.
+    #[must_use]
+    pub fn hold(&self) -> Hold {
+        self.hold
+    }
+
     /// One exact step for validated inputs (cannot fail).
     #[inline]
     fn advance(&mut self, dt_s: f64, command: f64) -> f64 {
         if dt_s.to_bits() != self.cached_dt_s.to_bits() {
             // 1 − e^(−x) = −expm1(−x), accurate for small x.
             self.cached_gain = -(-dt_s / self.tau_s).exp_m1();
+            self.cached_ramp = 1.0 - self.cached_gain * (self.tau_s / dt_s);
             self.cached_dt_s = dt_s;
         }
-        self.output += self.cached_gain * (command - self.output);
+        match self.hold {
+            Hold::Zero => self.output += self.cached_gain * (command - self.output),
+            Hold::Linear => {
+                self.output += self.cached_gain * (self.input - self.output)
+                    + self.cached_ramp * (command - self.input);
+                self.input = command;
+            }
+        }
         self.output
     }
 }
@@ -140,6 +212,7 @@ impl FirstOrderLag {
 impl Actuator for FirstOrderLag {
     fn reset(&mut self, value: f64) {
         self.output = value;
+        self.input = value;
     }
     fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
         check_step(dt_s, command)?;
@@ -154,6 +227,9 @@ impl Actuator for FirstOrderLag {
     }
     fn is_identity(&self) -> bool {
         false
+    }
+    fn time_constant(&self) -> Option<f64> {
+        Some(self.tau_s)
     }
 }
 
@@ -648,6 +724,9 @@ impl Actuator for Saturation {
     fn is_identity(&self) -> bool {
         self.min == f64::NEG_INFINITY && self.max == f64::INFINITY
     }
+    fn is_memoryless(&self) -> bool {
+        true
+    }
 }
 
 /// Two actuators in series: `first`'s output is `second`'s command (e.g. delay then lag).
@@ -685,6 +764,12 @@ impl<A: Actuator, B: Actuator> Actuator for Chain<A, B> {
     }
     fn is_identity(&self) -> bool {
         self.first.is_identity() && self.second.is_identity()
+    }
+    fn time_constant(&self) -> Option<f64> {
+        shorter(self.first.time_constant(), self.second.time_constant())
+    }
+    fn is_memoryless(&self) -> bool {
+        self.first.is_memoryless() && self.second.is_memoryless()
     }
 }
 
@@ -752,6 +837,21 @@ impl Actuator for Stage {
             Self::Delay(a) => a.is_identity(),
             Self::RateLimit(a) => a.is_identity(),
             Self::Saturation(a) => a.is_identity(),
+        }
+    }
+    fn time_constant(&self) -> Option<f64> {
+        match self {
+            Self::Lag(a) => a.time_constant(),
+            _ => None,
+        }
+    }
+    fn is_memoryless(&self) -> bool {
+        match self {
+            Self::Ideal(a) => a.is_memoryless(),
+            Self::Lag(a) => a.is_memoryless(),
+            Self::Delay(a) => a.is_memoryless(),
+            Self::RateLimit(a) => a.is_memoryless(),
+            Self::Saturation(a) => a.is_memoryless(),
         }
     }
 }
@@ -853,5 +953,13 @@ impl Actuator for Dynamics {
     }
     fn is_identity(&self) -> bool {
         self.stages.iter().all(Actuator::is_identity)
+    }
+    fn time_constant(&self) -> Option<f64> {
+        self.stages
+            .iter()
+            .fold(None, |acc, s| shorter(acc, s.time_constant()))
+    }
+    fn is_memoryless(&self) -> bool {
+        self.stages.iter().all(Actuator::is_memoryless)
     }
 }

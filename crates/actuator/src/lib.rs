@@ -73,7 +73,7 @@ mod spec;
 mod velocity;
 
 pub use dynamics::{
-    Actuator, Chain, Delay, Dynamics, FirstOrderLag, Ideal, RateLimit, Saturation, Stage,
+    Actuator, Chain, Delay, Dynamics, FirstOrderLag, Hold, Ideal, RateLimit, Saturation, Stage,
 };
 pub use error::ActuatorError;
 pub use layout::{InverseSolution, Wheel, WheelDemand, WheelLayout, WheelMotion};

@@ -41,6 +41,34 @@ pub trait ActuationModel: Clone + Send + Sync + std::fmt::Debug {
     /// Number of wheels (for steering_angles).
     fn wheel_count(&self) -> usize;
 
+    /// The shortest time constant of any actuator (s), if any has dynamics with one (a lag).
+    /// None by default.
+    fn time_constant(&self) -> Option<f64> {
+        None
+    }
+
+    /// True when every actuator is memoryless (identity or saturation; slip is a function of
+    /// the attitude): the achieved velocity is then a function of the current command and
+    /// attitude, and the forward integrators keep their full order. By default,
+    /// [`ActuationModel::is_identity`].
+    fn is_memoryless(&self) -> bool {
+        self.is_identity()
+    }
+
+    /// The achieved body velocity the current actuator state produces at `attitude`, without
+    /// advancing time — after a reset, the velocity at t = 0⁺ (with slip it differs from the
+    /// reset velocity: the wheels turn at it, the ground moves by (1 − s) of it). None means
+    /// "the reset velocity itself" (the identity, and the default).
+    ///
+    /// # Errors
+    /// [`ActuatorError::NonFiniteAttitude`] or a slip model's error.
+    fn current_velocity(
+        &mut self,
+        _attitude: Attitude,
+    ) -> Result<Option<BodyVelocity>, ActuatorError> {
+        Ok(None)
+    }
+
     /// Current achieved steering angle per wheel, in layout order (0 for fixed wheels), into `out`
     /// (out.len() >= wheel_count()).
     fn steering_angles(&self, out: &mut [f64]);
@@ -315,6 +343,58 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
 
     fn is_identity(&self) -> bool {
         self.identity
+    }
+
+    fn time_constant(&self) -> Option<f64> {
+        self.wheels.iter().fold(None, |acc, w| {
+            let t = crate::dynamics::shorter(
+                w.drive.time_constant(),
+                w.steer.as_ref().and_then(Actuator::time_constant),
+            );
+            crate::dynamics::shorter(acc, t)
+        })
+    }
+
+    fn is_memoryless(&self) -> bool {
+        self.wheels.iter().all(|w| {
+            w.drive.is_memoryless() && w.steer.as_ref().is_none_or(Actuator::is_memoryless)
+        })
+    }
+
+    fn current_velocity(
+        &mut self,
+        attitude: Attitude,
+    ) -> Result<Option<BodyVelocity>, ActuatorError> {
+        if self.identity || self.no_slip {
+            // Without slip the reset state reproduces the reset velocity (up to rounding).
+            return Ok(None);
+        }
+        if !(attitude.roll.is_finite() && attitude.pitch.is_finite()) {
+            return Err(ActuatorError::NonFiniteAttitude {
+                roll_rad: attitude.roll,
+                pitch_rad: attitude.pitch,
+            });
+        }
+        let keep = self.keep_fraction(attitude)?;
+        let (mut r1, mut r2) = (0.0, 0.0);
+        for (w, state) in self.layout.wheels().iter().zip(self.wheels.iter_mut()) {
+            state.speed_mps = keep * state.drive.output();
+            if state.steer.is_some() {
+                WheelLayout::accumulate_steered(
+                    w,
+                    state.speed_mps,
+                    state.cos_steer,
+                    state.sin_steer,
+                    &mut r1,
+                    &mut r2,
+                );
+            } else {
+                WheelLayout::accumulate_fixed(w, state.speed_mps, &mut r1, &mut r2);
+            }
+        }
+        let velocity = self.layout.solve(r1, r2)?;
+        self.last = Some(velocity);
+        Ok(Some(velocity))
     }
 
     fn wheel_count(&self) -> usize {

@@ -1,7 +1,7 @@
 //! Serde-friendly settings (scenario files) and their validation into models.
 
 use crate::{
-    Actuation, ActuatorError, Delay, Dynamics, FirstOrderLag, RateLimit, Saturation, Slip,
+    Actuation, ActuatorError, Delay, Dynamics, FirstOrderLag, Hold, RateLimit, Saturation, Slip,
     SlipTable, Stage, Wheel, WheelLayout,
 };
 use serde::{Deserialize, Serialize};
@@ -23,6 +23,11 @@ pub enum StageSpec {
     Lag {
         /// Time constant (s).
         tau_s: f64,
+        /// How the command is interpolated within a step (default `linear`: the commands are
+        /// smooth functions of time, and the linear hold converges to the continuous lag at
+        /// second order; `zero` is the held-command discretisation, first order).
+        #[serde(default = "linear_hold")]
+        hold: Hold,
     },
     /// Transport delay of `delay_s` (s, ≥ 0) for steps of at least `min_dt_s` (s; default 1 ms).
     Delay {
@@ -52,6 +57,10 @@ pub enum StageSpec {
     },
 }
 
+fn linear_hold() -> Hold {
+    Hold::Linear
+}
+
 impl StageSpec {
     /// Validate into a [`Stage`].
     ///
@@ -60,7 +69,7 @@ impl StageSpec {
     pub fn build(&self) -> Result<Stage, ActuatorError> {
         Ok(match *self {
             Self::Ideal => Stage::Ideal(crate::Ideal::new()),
-            Self::Lag { tau_s } => Stage::Lag(FirstOrderLag::new(tau_s)?),
+            Self::Lag { tau_s, hold } => Stage::Lag(FirstOrderLag::new(tau_s)?.with_hold(hold)),
             Self::Delay { delay_s, min_dt_s } => Stage::Delay(Delay::new(delay_s, min_dt_s)?),
             Self::RateLimit {
                 max_rate,
@@ -233,7 +242,12 @@ impl Rocky7Actuation {
             delay_s: self.delay_s,
             min_dt_s: self.min_dt_s,
         });
-        let lag = |tau_s: f64| (tau_s != 0.0).then_some(StageSpec::Lag { tau_s });
+        let lag = |tau_s: f64| {
+            (tau_s != 0.0).then_some(StageSpec::Lag {
+                tau_s,
+                hold: Hold::Linear,
+            })
+        };
         let limit =
             (self.steer_limit_rad < std::f64::consts::FRAC_PI_2).then_some(StageSpec::Saturation {
                 min: Some(-self.steer_limit_rad),

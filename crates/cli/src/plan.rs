@@ -165,10 +165,11 @@ pub fn solve(scenario: Scenario, source: &Path, base_dir: &Path) -> Result<PlanR
     let elapsed = started.elapsed();
     let (solution, failure) = match result {
         Ok(s) => (s, None),
-        Err(e @ InverseError::NotConverged { .. }) => {
+        Err(e @ (InverseError::NotConverged { .. } | InverseError::IntegrationError { .. })) => {
             let message = e.to_string();
             match e {
                 InverseError::NotConverged { best, .. } => (*best, Some(message)),
+                InverseError::IntegrationError { solution, .. } => (*solution, Some(message)),
                 _ => {
                     return Err(CliError::PlanFailed {
                         path: source.to_path_buf(),
@@ -359,6 +360,12 @@ pub struct PlanReport {
     pub flat_miss: Option<FlatMissReport>,
     /// Why the 2D solution could not be driven on the terrain, if it could not.
     pub flat_miss_error: Option<String>,
+    /// The forward model's integration-error estimate at the final controls (None when not
+    /// checked or when the half-step simulation failed).
+    pub integration_error: Option<roughtraj::inverse::IntegrationEstimate>,
+    /// True when that estimate exceeds the tolerances: the terminal error above is then not
+    /// the plan's true error.
+    pub integration_warning: bool,
     /// Start pose (world).
     pub start: PoseReport,
     /// Goal pose (world).
@@ -402,6 +409,8 @@ impl PlanReport {
                 error: m.error,
             }),
             flat_miss_error: s.flat_miss_error.clone(),
+            integration_error: s.integration,
+            integration_warning: s.integration.is_some_and(|e| !e.within_tolerance),
             start: run.start_pose().into(),
             goal: run.goal_pose().into(),
             parameters,
@@ -440,6 +449,20 @@ impl PlanReport {
             })
             .collect();
         let _ = writeln!(out, "terminal err  {}", errors.join(", "));
+        if let Some(e) = &self.integration_error {
+            let _ = writeln!(
+                out,
+                "integration   est. {:.1e} m, {:.1e} rad from the continuous-time model ({} steps){}",
+                e.position_m,
+                e.yaw_rad,
+                e.steps,
+                if e.within_tolerance {
+                    ""
+                } else {
+                    " -- WARNING: above the tolerance, the terminal error understates the true miss; use smaller steps"
+                }
+            );
+        }
         let _ = writeln!(out, "arc length    {:.3} m", self.arc_length_m);
         let _ = writeln!(
             out,

@@ -12,14 +12,19 @@ use crate::{Controls, ForwardError};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
-    /// Forward Euler, the paper's (eq. 19–20): one suspension settle per step. First order.
-    #[default]
+    /// Forward Euler, the paper's (eq. 19–20): one suspension settle per step. First order: at
+    /// the paper's 2.5 cm steps its terminal posture on the §6.1 crater is ~30 mm from the
+    /// continuous-time model's (docs/models.md), far more than the 1 mm tolerance.
     Euler,
-    /// Explicit midpoint (RK2): the suspension is also settled at the half-step pose. Second order.
+    /// Explicit midpoint (RK2): the suspension is also settled at the half-step pose, and the
+    /// actuators stepped to the half step. Second order.
     Midpoint,
-    /// Classical Runge–Kutta 4: the suspension is settled at the three intermediate poses.
-    /// Fourth order in the kinematics (the actuator outputs are interpolated linearly within a
-    /// step unless the actuation is the identity).
+    /// Classical Runge–Kutta 4: the suspension is settled at the three intermediate poses and
+    /// the actuators are stepped to the half step and to the step's end, so every stage sees
+    /// the achieved velocity at its time. Fourth order with memoryless actuation (ideal, slip);
+    /// with actuator dynamics the order is that of their discretisation (second for lags with
+    /// linear hold). The default.
+    #[default]
     Rk4,
 }
 
@@ -50,21 +55,51 @@ pub struct SimOptions {
     pub max_steps: usize,
     /// Whether the terrain is used.
     pub terrain_mode: TerrainMode,
+    /// No step covers more than this fraction of the terrain's feature length
+    /// ([`Terrain::feature_length`]: a grid's cell, a wave's 1/k, a bump's σ) at the largest
+    /// commanded speed. The default ½ puts at least two steps in every grid cell, so each
+    /// piece of the interpolated surface is sampled by whole steps rather than straddled by
+    /// one; on analytic terrains it is a guard that binds only for short features.
+    pub terrain_step_fraction: f64,
+    /// No step lasts longer than this fraction of the actuation's shortest time constant
+    /// ([`ActuationModel::time_constant`]: a lag's τ), so the actuators' response is resolved.
+    /// The default 0.4 keeps the linear-hold lag's second-order error below ¼ of the default
+    /// 1 mm tolerance on the §6.1 crater (docs/models.md, the integrator study; ½ leaves
+    /// 0.29 mm).
+    pub actuator_step_fraction: f64,
 }
 
+/// The defaults (RK4, steps of at most 20 cm / 0.4 s, half a grid cell, 0.4 of the shortest
+/// actuator time constant) were chosen by the integrator study in docs/models.md: their
+/// integration error is below ¼ of the default tolerances on the §6.1 crater with every
+/// actuator variant, on the examples and on every sampled §6.2 sweep trial.
 impl Default for SimOptions {
     fn default() -> Self {
         Self {
-            integrator: Integrator::Euler,
-            max_dt_s: 0.05,
-            max_ds_m: 0.025,
+            integrator: Integrator::Rk4,
+            max_dt_s: 0.4,
+            max_ds_m: 0.2,
             max_steps: 1_000_000,
             terrain_mode: TerrainMode::Full,
+            terrain_step_fraction: 0.5,
+            actuator_step_fraction: 0.4,
         }
     }
 }
 
 impl SimOptions {
+    /// The paper's scheme: forward Euler with steps of at most 2.5 cm / 50 ms (eq. 19–20). Its
+    /// integration error is ~30 mm on the §6.1 crater (docs/models.md): for reproducing the
+    /// paper, not for plans that must be true to a millimetre.
+    pub fn paper() -> Self {
+        Self {
+            integrator: Integrator::Euler,
+            max_dt_s: 0.05,
+            max_ds_m: 0.025,
+            ..Self::default()
+        }
+    }
+
     /// Checks that the step sizes are positive and finite.
     pub fn validate(&self) -> Result<(), ForwardError> {
         if !(self.max_dt_s.is_finite() && self.max_dt_s > 0.0) {
@@ -79,6 +114,20 @@ impl SimOptions {
                 field: "max_ds_m",
                 value: self.max_ds_m,
                 reason: "must be a positive number of metres",
+            });
+        }
+        if !(self.terrain_step_fraction.is_finite() && self.terrain_step_fraction > 0.0) {
+            return Err(ForwardError::InvalidOption {
+                field: "terrain_step_fraction",
+                value: self.terrain_step_fraction,
+                reason: "must be a positive fraction of the terrain's feature length",
+            });
+        }
+        if !(self.actuator_step_fraction.is_finite() && self.actuator_step_fraction > 0.0) {
+            return Err(ForwardError::InvalidOption {
+                field: "actuator_step_fraction",
+                value: self.actuator_step_fraction,
+                reason: "must be a positive fraction of the actuators' time constant",
             });
         }
         if self.max_steps == 0 {
@@ -278,9 +327,16 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         &self.actuation
     }
 
-    /// Number of steps a simulation of `controls` takes with the current settings:
-    /// max(⌈t_f / max_dt⌉, ⌈max|v_cmd|·t_f / max_ds⌉), with max|v_cmd| sampled at 33 points.
-    pub fn step_count<C: Controls>(&self, controls: &C) -> Result<usize, ForwardError> {
+    /// Number of steps a simulation of `controls` on `terrain` takes with the current settings:
+    /// max(⌈t_f / dt⌉, ⌈max|v_cmd|·t_f / ds⌉), with max|v_cmd| sampled at 33 points,
+    /// dt = min(max_dt, actuator_step_fraction · the actuation's shortest time constant) and
+    /// ds = min(max_ds, terrain_step_fraction · the terrain's feature length) (the feature
+    /// length is ignored in flat mode).
+    pub fn step_count<T: Terrain + ?Sized, C: Controls>(
+        &self,
+        terrain: &T,
+        controls: &C,
+    ) -> Result<usize, ForwardError> {
         let t_f = controls.duration();
         if !(t_f.is_finite() && t_f > 0.0) {
             return Err(ForwardError::InvalidDuration { duration: t_f });
@@ -296,8 +352,23 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             }
             v_max = v_max.max(v.abs());
         }
-        let n_t = (t_f / self.options.max_dt_s).ceil();
-        let n_s = (v_max * t_f / self.options.max_ds_m).ceil();
+        let mut max_ds = self.options.max_ds_m;
+        if self.options.terrain_mode == TerrainMode::Full
+            && let Some(length) = terrain.feature_length()
+            && length.is_finite()
+            && length > 0.0
+        {
+            max_ds = max_ds.min(self.options.terrain_step_fraction * length);
+        }
+        let mut max_dt = self.options.max_dt_s;
+        if let Some(tau) = self.actuation.time_constant()
+            && tau.is_finite()
+            && tau > 0.0
+        {
+            max_dt = max_dt.min(self.options.actuator_step_fraction * tau);
+        }
+        let n_t = (t_f / max_dt).ceil();
+        let n_s = (v_max * t_f / max_ds).ceil();
         let n = n_t.max(n_s).max(1.0);
         if n > self.options.max_steps as f64 {
             return Err(ForwardError::TooManySteps {
@@ -372,7 +443,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
     ) -> Result<Trajectory, ForwardError> {
         let n = match steps {
             Some(n) => n,
-            None => self.step_count(controls)?,
+            None => self.step_count(terrain, controls)?,
         };
         let mut samples = Vec::with_capacity(n + 1);
         self.run(terrain, start, controls, Some(n), None, &mut |s| {
@@ -441,7 +512,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         let t_f = controls.duration();
         let n = match steps {
             Some(n) => n.max(1),
-            None => self.step_count(controls)?,
+            None => self.step_count(terrain, controls)?,
         };
         if !(t_f.is_finite() && t_f > 0.0) {
             return Err(ForwardError::InvalidDuration { duration: t_f });
@@ -454,7 +525,6 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                 t: 0.0,
                 source,
             })?;
-        let identity = self.actuation.is_identity();
         let integrator = self.options.integrator;
         self.replaying = replay.is_some();
         // The attitude of step k at fraction w of it: the settled one, or the replayed one.
@@ -471,9 +541,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                 }
             })
         };
-        let result = self.run_steps(
-            terrain, start, controls, n, dt, identity, integrator, &replayed, sink,
-        );
+        let result = self.run_steps(terrain, start, controls, n, dt, integrator, &replayed, sink);
         self.replaying = false;
         result
     }
@@ -486,7 +554,6 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         controls: &C,
         n: usize,
         dt: f64,
-        identity: bool,
         integrator: Integrator,
         replayed: &dyn Fn(usize, f64) -> Option<Attitude>,
         sink: &mut dyn FnMut(&VehicleState),
@@ -502,7 +569,21 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         // The settled configuration lives in `state` only (it seeds the next settle): no copies
         // of it beyond the one into each sample.
         let config = self.settle(terrain, pose, start.seed.as_ref(), 0, 0.0)?;
+        // The actuators start in steady state at the start velocity; with slip the ground
+        // velocity they achieve at t = 0⁺ is a fraction of it.
         let mut u = start.velocity;
+        let attitude0 = replayed(0, 0.0).unwrap_or_else(|| attitude_of(config.as_ref()));
+        if let Some(achieved) = self
+            .actuation
+            .current_velocity(attitude0)
+            .map_err(|source| ForwardError::Actuation {
+                step: 0,
+                t: 0.0,
+                source,
+            })?
+        {
+            u = achieved;
+        }
         let cmd0 = controls.command(0.0);
         let mut state = make_state(0.0, pose, config, cmd0, u, 0.0, 0);
         sink(&state);
@@ -514,46 +595,44 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             let attitude =
                 replayed(k, 0.0).unwrap_or_else(|| attitude_of(state.configuration.as_ref()));
             let cmd1 = controls.command(t1);
-            let u1 = self.actuation.step(h, cmd1, attitude).map_err(|source| {
-                ForwardError::Actuation {
-                    step: k + 1,
-                    t: t1,
-                    source,
-                }
-            })?;
-            let velocity_at = |t: f64, w: f64| -> BodyVelocity {
-                if identity {
-                    controls.command(t)
-                } else {
-                    BodyVelocity {
-                        v: u.v + (u1.v - u.v) * w,
-                        omega: u.omega + (u1.omega - u.omega) * w,
-                    }
-                }
-            };
-            let (next, ds) = match integrator {
+            let tm = t0 + 0.5 * h;
+            let actuation_error =
+                |step: usize, t: f64| move |source| ForwardError::Actuation { step, t, source };
+            // Euler steps the actuators once per step (the paper's scheme). The midpoint rule and
+            // RK4 step them twice, to the half step and to its end, so their stages see the
+            // achieved velocity at the stage times rather than an interpolation: exact for
+            // memoryless actuation (slip), and as accurate as the actuators' own
+            // discretisation otherwise.
+            let (next, ds, u1) = match integrator {
                 Integrator::Euler => {
+                    let u1 = self
+                        .actuation
+                        .step(h, cmd1, attitude)
+                        .map_err(actuation_error(k + 1, t1))?;
                     let r = rate(pose, attitude, u);
-                    (advance(pose, r, h), u.v.abs() * h)
+                    (advance(pose, r, h), u.v.abs() * h, u1)
                 }
                 Integrator::Midpoint => {
-                    let um = velocity_at(t0 + 0.5 * h, 0.5);
+                    let um = self
+                        .actuation
+                        .step(0.5 * h, controls.command(tm), attitude)
+                        .map_err(actuation_error(k + 1, tm))?;
                     let r1 = rate(pose, attitude, u);
                     let pm = advance(pose, r1, 0.5 * h);
-                    let cm = self.settle(
-                        terrain,
-                        pm,
-                        state.configuration.as_ref(),
-                        k + 1,
-                        t0 + 0.5 * h,
-                    )?;
+                    let cm = self.settle(terrain, pm, state.configuration.as_ref(), k + 1, tm)?;
                     let am = replayed(k, 0.5).unwrap_or_else(|| attitude_of(cm.as_ref()));
                     let r2 = rate(pm, am, um);
-                    (advance(pose, r2, h), um.v.abs() * h)
+                    let u1 = self
+                        .actuation
+                        .step(h - 0.5 * h, cmd1, am)
+                        .map_err(actuation_error(k + 1, t1))?;
+                    (advance(pose, r2, h), um.v.abs() * h, u1)
                 }
                 Integrator::Rk4 => {
-                    let um = velocity_at(t0 + 0.5 * h, 0.5);
-                    let tm = t0 + 0.5 * h;
+                    let um = self
+                        .actuation
+                        .step(0.5 * h, controls.command(tm), attitude)
+                        .map_err(actuation_error(k + 1, tm))?;
                     let k1 = rate(pose, attitude, u);
                     let p2 = advance(pose, k1, 0.5 * h);
                     let c2 = self.settle(terrain, p2, state.configuration.as_ref(), k + 1, tm)?;
@@ -563,6 +642,10 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let c3 = self.settle(terrain, p3, c2.as_ref(), k + 1, tm)?;
                     let a3 = replayed(k, 0.5).unwrap_or_else(|| attitude_of(c3.as_ref()));
                     let k3 = rate(p3, a3, um);
+                    let u1 = self
+                        .actuation
+                        .step(h - 0.5 * h, cmd1, a3)
+                        .map_err(actuation_error(k + 1, t1))?;
                     let p4 = advance(pose, k3, h);
                     let c4 = self.settle(terrain, p4, c3.as_ref(), k + 1, t1)?;
                     let a4 = replayed(k, 1.0).unwrap_or_else(|| attitude_of(c4.as_ref()));
@@ -573,7 +656,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         dyaw: (k1.dyaw + 2.0 * k2.dyaw + 2.0 * k3.dyaw + k4.dyaw) / 6.0,
                     };
                     let ds = (u.v.abs() + 4.0 * um.v.abs() + u1.v.abs()) / 6.0 * h;
-                    (advance(pose, r, h), ds)
+                    (advance(pose, r, h), ds, u1)
                 }
             };
             if !(next.x.is_finite() && next.y.is_finite() && next.yaw.is_finite()) {

@@ -86,6 +86,12 @@ pub struct GeneratorOptions {
     pub flat_only: bool,
     /// How the 3D solve obtains its Jacobians.
     pub jacobian: JacobianStrategy,
+    /// Estimate the integration error of every solution (the final controls re-simulated at
+    /// half the step: one extra terminal-only simulation); see [`IntegrationEstimate`].
+    pub check_integration: bool,
+    /// Make an integration-error estimate above the tolerances an error
+    /// ([`InverseError::IntegrationError`]) instead of a flag on the solution.
+    pub reject_integration_error: bool,
 }
 
 impl GeneratorOptions {
@@ -115,6 +121,8 @@ impl Default for GeneratorOptions {
             flat_max_step_m: None,
             flat_only: false,
             jacobian: JacobianStrategy::default(),
+            check_integration: true,
+            reject_integration_error: false,
         }
     }
 }
@@ -177,6 +185,28 @@ pub struct FlatMiss {
     pub trajectory: Trajectory,
 }
 
+/// How far the forward model's terminal posture lies from the continuous-time model's, for the
+/// solution's controls: the discretisation error that the terminal error does not show.
+///
+/// Estimated by Richardson extrapolation. The solution's controls are simulated again with
+/// twice the steps (n → 2n); with the global error e(h) ≈ C h^p of an order-p integrator,
+/// e(h) ≈ (y_n − y_2n) · 2^p / (2^p − 1). The order used is the integrator's *observed* order
+/// on this model ([`observed_order`]; docs/models.md's integrator study).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct IntegrationEstimate {
+    /// Steps of the solution's simulation (n).
+    pub steps: usize,
+    /// The order p assumed for the extrapolation.
+    pub order: u32,
+    /// Estimated terminal position error, m.
+    pub position_m: f64,
+    /// Estimated terminal yaw error, rad.
+    pub yaw_rad: f64,
+    /// Whether the estimate is within the tolerances of the constrained components (position
+    /// against the smaller of the x and y tolerances, yaw against the yaw tolerance).
+    pub within_tolerance: bool,
+}
+
 /// A generated trajectory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {
@@ -191,6 +221,9 @@ pub struct Solution {
     pub stage: Stage,
     /// The full trajectory of the final controls on the real terrain.
     pub trajectory: Trajectory,
+    /// The integration-error estimate of the final controls (None when
+    /// `GeneratorOptions::check_integration` is off, or when the half-step simulation failed).
+    pub integration: Option<IntegrationEstimate>,
 }
 
 impl Solution {
@@ -251,6 +284,19 @@ pub enum InverseError {
         stage: &'static str,
         /// The solver's message.
         message: String,
+    },
+    /// The solution converged in the forward model, but the model's integration error is
+    /// estimated above the tolerances (raised only with
+    /// `GeneratorOptions::reject_integration_error`); the solution is attached.
+    #[error(
+        "the plan meets the tolerances in the discretised model, but its integration error is estimated at {:.2e} m and {:.2e} rad (n = {} steps), above the tolerances; use smaller steps (`max_ds_m`, `max_dt_s`) or a higher-order integrator",
+        estimate.position_m, estimate.yaw_rad, estimate.steps
+    )]
+    IntegrationError {
+        /// The estimate.
+        estimate: IntegrationEstimate,
+        /// The solution.
+        solution: Box<Solution>,
     },
     /// The solve ran but did not converge: the best iterate is attached.
     #[error(
@@ -441,6 +487,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 flat_miss: None,
                 flat_miss_error: Some("the flat solve did not converge".to_string()),
                 trajectory,
+                integration: None,
             };
             return Err(InverseError::NotConverged {
                 stage: "flat",
@@ -482,7 +529,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             (s, flat_miss.as_ref().map(|m| m.trajectory.clone()))
         } else {
             let components: Vec<Component> = o.constraints.components().collect();
-            let known = match (&flat_miss, self.full.step_count(&controls)) {
+            let known = match (&flat_miss, self.full.step_count(terrain, &controls)) {
                 (Some(m), Ok(steps)) => m.trajectory.terminal().map(|state| {
                     let mut p = [f64::NAN; roughtraj_forward::MAX_PARAMS];
                     p[..controls.params().len()].copy_from_slice(controls.params());
@@ -530,15 +577,29 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         };
         let converged = stage.converged();
         let (termination, iterations) = (stage.termination, stage.iterations);
+        let integration = if o.check_integration {
+            self.integration_estimate(terrain, start, &stage.controls, &trajectory)
+        } else {
+            None
+        };
         let solution = Solution {
             flat,
             flat_miss,
             flat_miss_error,
             stage,
             trajectory,
+            integration,
         };
         if converged {
-            Ok(solution)
+            match solution.integration {
+                Some(estimate) if o.reject_integration_error && !estimate.within_tolerance => {
+                    Err(InverseError::IntegrationError {
+                        estimate,
+                        solution: Box::new(solution),
+                    })
+                }
+                _ => Ok(solution),
+            }
         } else {
             Err(InverseError::NotConverged {
                 stage: "3D",
@@ -547,6 +608,50 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 best: Box::new(solution),
             })
         }
+    }
+
+    /// The integration-error estimate of `controls`, whose simulation is `trajectory` (see
+    /// [`IntegrationEstimate`]): one terminal-only simulation with twice the steps. None when
+    /// that simulation fails.
+    pub fn integration_estimate<T: Terrain + ?Sized>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        controls: &PolynomialControls,
+        trajectory: &Trajectory,
+    ) -> Option<IntegrationEstimate> {
+        let end = trajectory.terminal()?;
+        let steps = trajectory.samples.len().checked_sub(1)?.max(1);
+        let fine = self
+            .full
+            .simulate_terminal(terrain, start, controls, Some(2 * steps))
+            .ok()?;
+        let order = observed_order(
+            self.full.options().integrator,
+            self.full.actuation().is_memoryless(),
+        );
+        let factor = {
+            let q = f64::from(1u32 << order);
+            q / (q - 1.0)
+        };
+        let position_m = factor * (end.x - fine.x).hypot(end.y - fine.y);
+        let yaw_rad =
+            factor * roughtraj_forward::wrap_angle(end.yaw_unwrapped - fine.yaw_unwrapped).abs();
+        let (c, t) = (&self.options.constraints, &self.options.tolerances);
+        let position_tol = match (c.x, c.y) {
+            (true, true) => t.x_m.min(t.y_m),
+            (true, false) => t.x_m,
+            (false, true) => t.y_m,
+            (false, false) => f64::INFINITY,
+        };
+        let yaw_tol = if c.yaw { t.yaw_rad } else { f64::INFINITY };
+        Some(IntegrationEstimate {
+            steps,
+            order,
+            position_m,
+            yaw_rad,
+            within_tolerance: position_m <= position_tol && yaw_rad <= yaw_tol,
+        })
     }
 
     /// Drives `controls` over `terrain` with the full model and measures the miss.
@@ -580,6 +685,18 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             percent_of_arc,
             trajectory,
         })
+    }
+}
+
+/// The integrator's observed global order on the kinetic model (docs/models.md, the
+/// integrator study): Euler 1, midpoint 2; RK4 4 with memoryless actuation (ideal, slip) and
+/// 2 when the actuators have dynamics (the lag's linear hold is second order).
+pub fn observed_order(integrator: Integrator, memoryless_actuation: bool) -> u32 {
+    match integrator {
+        Integrator::Euler => 1,
+        Integrator::Midpoint => 2,
+        Integrator::Rk4 if memoryless_actuation => 4,
+        Integrator::Rk4 => 2,
     }
 }
 

@@ -73,8 +73,8 @@ mod guess;
 mod problem;
 
 pub use generate::{
-    FlatMiss, Generator, GeneratorOptions, InverseError, IterationSummary, JacobianStrategy,
-    Solution, SpeedFreedom, Stage,
+    FlatMiss, Generator, GeneratorOptions, IntegrationEstimate, InverseError, IterationSummary,
+    JacobianStrategy, Solution, SpeedFreedom, Stage, observed_order,
 };
 pub use goal::{Component, Constraints, Goal, TerminalError, Tolerances};
 pub use guess::{FlatGuess, arc_length_heuristic, flat_guess};

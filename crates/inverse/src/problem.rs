@@ -205,7 +205,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         self.controls.set_params(p)?;
         let n = match steps {
             Some(n) => n,
-            None => self.sim.step_count(&self.controls)?,
+            None => self.sim.step_count(self.terrain, &self.controls)?,
         };
         // Only a residual evaluation (steps: None) may take the known result.
         let known = match steps {

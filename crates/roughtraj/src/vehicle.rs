@@ -28,7 +28,8 @@ pub struct Vehicle {
 
 impl Vehicle {
     /// JPL's Rocky 7 with ideal actuators and no slip (the paper's §6.1 set-up), disc contact,
-    /// Euler steps of at most 2.5 cm / 50 ms.
+    /// the default forward model (RK4, steps of at most 20 cm, half a grid cell, 0.4 of the
+    /// shortest actuator time constant: `SimOptions::default`).
     pub fn rocky7() -> Self {
         Self {
             name: "rocky7".to_string(),

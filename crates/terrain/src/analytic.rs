@@ -195,6 +195,10 @@ impl Terrain for Wave {
     fn domain(&self) -> Domain {
         Domain::Unbounded
     }
+    fn feature_length(&self) -> Option<f64> {
+        let k = self.kx.abs().max(self.ky.abs());
+        (k > 0.0 && self.amplitude != 0.0).then(|| 1.0 / k)
+    }
 }
 
 /// A Gaussian bump z = A·exp(−((x−cx)² + (y−cy)²)/(2σ²)); a pit when A < 0.
@@ -256,6 +260,9 @@ impl Terrain for Bump {
     }
     fn domain(&self) -> Domain {
         Domain::Unbounded
+    }
+    fn feature_length(&self) -> Option<f64> {
+        (self.amplitude != 0.0).then_some(self.sigma)
     }
 }
 
@@ -354,6 +361,9 @@ impl Terrain for Crater {
     fn domain(&self) -> Domain {
         Domain::Unbounded
     }
+    fn feature_length(&self) -> Option<f64> {
+        Some(self.rim_width.min(self.radius / 3.0))
+    }
 }
 
 /// Any analytic surface, as a concrete enum: `Sum<Analytic>` is evaluated without dynamic
@@ -391,6 +401,14 @@ impl Terrain for Analytic {
     }
     fn domain(&self) -> Domain {
         Domain::Unbounded
+    }
+    fn feature_length(&self) -> Option<f64> {
+        match self {
+            Analytic::Plane(_) => None,
+            Analytic::Wave(w) => w.feature_length(),
+            Analytic::Bump(b) => b.feature_length(),
+            Analytic::Crater(c) => c.feature_length(),
+        }
     }
 }
 

@@ -74,6 +74,12 @@ impl<T: Terrain> Terrain for Sum<T> {
     fn domain(&self) -> Domain {
         self.domain
     }
+
+    fn feature_length(&self) -> Option<f64> {
+        self.terms.iter().fold(None, |acc, t| {
+            crate::shorter_feature(acc, t.feature_length())
+        })
+    }
 }
 
 /// A copy of a terrain rotated by `rotation_rad` (counter-clockwise, about the world z axis
@@ -186,5 +192,9 @@ impl<T: Terrain> Terrain for Transformed<T> {
 
     fn domain(&self) -> Domain {
         self.domain
+    }
+
+    fn feature_length(&self) -> Option<f64> {
+        self.inner.feature_length()
     }
 }

@@ -485,4 +485,10 @@ impl Terrain for GridTerrain {
     fn domain(&self) -> Domain {
         self.domain
     }
+
+    /// The shorter cell spacing: interpolation changes its polynomial piece at every cell edge.
+    fn feature_length(&self) -> Option<f64> {
+        let g = self.grid.geometry;
+        Some(g.spacing_x.min(g.spacing_y))
+    }
 }

@@ -196,6 +196,24 @@ pub trait Terrain: Send + Sync + std::fmt::Debug {
     fn normal(&self, x: f64, y: f64) -> Result<Vector3<f64>, TerrainError> {
         self.sample(x, y).map(|s| s.normal())
     }
+
+    /// The terrain's *feature length*, m: the shortest horizontal distance over which its
+    /// slope changes appreciably — a wave's 1/k (its wavelength over 2π), a bump's σ, a crater's
+    /// rim width or a third of its radius (whichever is shorter), a grid's cell spacing; the
+    /// shortest of a sum's terms; None for a plane (no features) and by default. The forward
+    /// simulator keeps its steps a fraction of it, so a feature is never stepped over.
+    fn feature_length(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// The shorter of two optional feature lengths (None = no features).
+pub fn shorter_feature(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, None) => a,
+        (None, b) => b,
+    }
 }
 
 impl<T: Terrain + ?Sized> Terrain for &T {
@@ -204,6 +222,9 @@ impl<T: Terrain + ?Sized> Terrain for &T {
     }
     fn domain(&self) -> Domain {
         (**self).domain()
+    }
+    fn feature_length(&self) -> Option<f64> {
+        (**self).feature_length()
     }
 }
 
@@ -214,6 +235,9 @@ impl<T: Terrain + ?Sized> Terrain for Box<T> {
     fn domain(&self) -> Domain {
         (**self).domain()
     }
+    fn feature_length(&self) -> Option<f64> {
+        (**self).feature_length()
+    }
 }
 
 impl<T: Terrain + ?Sized> Terrain for std::sync::Arc<T> {
@@ -222,5 +246,8 @@ impl<T: Terrain + ?Sized> Terrain for std::sync::Arc<T> {
     }
     fn domain(&self) -> Domain {
         (**self).domain()
+    }
+    fn feature_length(&self) -> Option<f64> {
+        (**self).feature_length()
     }
 }

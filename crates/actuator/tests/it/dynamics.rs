@@ -2,8 +2,8 @@
 
 use proptest::prelude::*;
 use roughtraj_actuator::{
-    Actuator, ActuatorError, Chain, Delay, Dynamics, FirstOrderLag, Ideal, RateLimit, Saturation,
-    Stage,
+    Actuator, ActuatorError, Chain, Delay, Dynamics, FirstOrderLag, Hold, Ideal, RateLimit,
+    Saturation, Stage,
 };
 
 fn run<A: Actuator>(a: &mut A, dt: f64, inputs: &[f64]) -> Vec<f64> {
@@ -313,5 +313,53 @@ proptest! {
             prev_y = y;
             prev_rate = rate;
         }
+    }
+}
+
+#[test]
+fn linear_hold_lag_follows_a_ramp_exactly() {
+    // u(t) = r·t from rest: y(t) = r·(t − τ(1 − e^(−t/τ))), for any step size.
+    let (tau, r) = (0.15, 0.7);
+    for &dt in &[tau / 400.0, tau / 2.0, 3.0 * tau] {
+        let mut lag = FirstOrderLag::new(tau).unwrap().with_hold(Hold::Linear);
+        lag.reset(0.0);
+        for k in 1..=200 {
+            let t = f64::from(k) * dt;
+            let y = lag.step(dt, r * t).unwrap();
+            let exact = r * (t + tau * (-t / tau).exp_m1());
+            assert!(
+                (y - exact).abs() < 1e-12 * (1.0 + exact.abs()),
+                "dt {dt}, t {t}: {y} vs {exact}"
+            );
+        }
+    }
+}
+
+/// Error at t = 2 s of a lag driven by u = sin(3t), against the exact solution.
+fn sine_error(hold: Hold, dt: f64) -> f64 {
+    let (tau, w) = (0.1, 3.0);
+    let mut lag = FirstOrderLag::new(tau).unwrap().with_hold(hold);
+    lag.reset(0.0);
+    let n = (2.0 / dt).round() as u32;
+    let mut y = 0.0;
+    for k in 1..=n {
+        y = lag.step(dt, (w * f64::from(k) * dt).sin()).unwrap();
+    }
+    // y' = (sin wt − y)/τ, y(0) = 0: y = (sin wt − wτ cos wt + wτ e^(−t/τ)) / (1 + w²τ²).
+    let t = f64::from(n) * dt;
+    let wt = w * tau;
+    let exact = ((w * t).sin() - wt * (w * t).cos() + wt * (-t / tau).exp()) / (1.0 + wt * wt);
+    (y - exact).abs()
+}
+
+#[test]
+fn zero_hold_is_first_order_and_linear_hold_second_order_for_smooth_commands() {
+    for (hold, order) in [(Hold::Zero, 1.0), (Hold::Linear, 2.0)] {
+        let (e1, e2) = (sine_error(hold, 0.02), sine_error(hold, 0.01));
+        let observed = (e1 / e2).log2();
+        assert!(
+            (observed - order).abs() < 0.15,
+            "{hold:?}: errors {e1:e}, {e2:e}, order {observed}"
+        );
     }
 }

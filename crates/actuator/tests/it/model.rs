@@ -77,6 +77,14 @@ fn reset_is_a_steady_state_of_the_lagged_rocky7() {
     }
 }
 
+/// The lag's response at t = k·dt to a command that jumps from 0 to 1 at the first step: with
+/// the linear hold the lag sees the command ramp over [0, dt] and then hold, so
+/// y(dt) = 1 − (τ/dt)(1 − e^(−dt/τ)) and y(t) = 1 − (1 − y(dt)) e^(−(t − dt)/τ) after.
+fn linear_hold_step_response(t: f64, dt: f64, tau: f64) -> f64 {
+    let y1 = 1.0 + (tau / dt) * (-dt / tau).exp_m1();
+    1.0 - (1.0 - y1) * (-(t - dt) / tau).exp()
+}
+
 #[test]
 fn steering_angle_lags_toward_the_ackermann_angle() {
     let settings = Rocky7Actuation::default();
@@ -90,7 +98,7 @@ fn steering_angle_lags_toward_the_ackermann_angle() {
     for k in 1..=200 {
         model.step(dt, command, Attitude::default()).unwrap();
         model.steering_angles(&mut angles);
-        let fraction = -(-(f64::from(k) * dt) / settings.steer_tau_s).exp_m1();
+        let fraction = linear_hold_step_response(f64::from(k) * dt, dt, settings.steer_tau_s);
         assert!((angles[0] - target_l * fraction).abs() < 1e-13, "k = {k}");
         assert!((angles[3] - target_r * fraction).abs() < 1e-13, "k = {k}");
         assert!([1, 2, 4, 5].iter().all(|&i| angles[i] == 0.0));
@@ -99,7 +107,8 @@ fn steering_angle_lags_toward_the_ackermann_angle() {
 
 #[test]
 fn drive_lag_shapes_the_achieved_speed() {
-    // Straight-line acceleration: every wheel's speed, hence v, follows 1 − e^(−t/τ).
+    // Straight-line acceleration: every wheel's speed, hence v, follows the lag's response to
+    // the command's jump (ramped over the first step by the linear hold).
     let settings = Rocky7Actuation {
         drive_tau_s: 0.15,
         ..Default::default()
@@ -110,7 +119,7 @@ fn drive_lag_shapes_the_achieved_speed() {
         let a = model
             .step(dt, BodyVelocity::new(1.0, 0.0), Attitude::default())
             .unwrap();
-        let expected = -(-(f64::from(k) * dt) / 0.15).exp_m1();
+        let expected = linear_hold_step_response(f64::from(k) * dt, dt, 0.15);
         assert!(
             (a.v - expected).abs() < 1e-13 && a.omega.abs() < 1e-15,
             "k = {k}"

@@ -20,6 +20,8 @@ struct RefActuator {
     history: Vec<(f64, f64)>,
     time_s: f64,
     lag: f64,
+    /// The lag's previous input (its linear hold ramps from it).
+    lag_input: f64,
     output: f64,
 }
 
@@ -32,6 +34,7 @@ impl RefActuator {
             history: Vec::new(),
             time_s: 0.0,
             lag: 0.0,
+            lag_input: 0.0,
             output: 0.0,
         }
     }
@@ -44,6 +47,7 @@ impl RefActuator {
         self.history = vec![(0.0, value)];
         self.time_s = 0.0;
         self.lag = self.clamp(value);
+        self.lag_input = self.lag;
         self.output = self.lag;
     }
 
@@ -71,10 +75,17 @@ impl RefActuator {
             u = self.delayed(self.time_s - d);
         }
         u = self.clamp(u);
+        // The lag with linear hold: the input ramps from the previous one, u0, to u over the
+        // step; the exact solution of y' = (u(s) − y)/τ for that ramp is
+        // y(h) = u − (u − u0) τ/h + e^(−h/τ) (y0 − u0 + (u − u0) τ/h).
         self.lag = match self.tau_s {
-            Some(tau) => self.lag + (1.0 - (-dt / tau).exp()) * (u - self.lag),
+            Some(tau) => {
+                let (u0, slope) = (self.lag_input, (u - self.lag_input) * tau / dt);
+                u - slope + (-dt / tau).exp() * (self.lag - u0 + slope)
+            }
             None => u,
         };
+        self.lag_input = u;
         self.output = self.lag;
         self.output
     }

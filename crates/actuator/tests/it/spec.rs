@@ -84,7 +84,13 @@ fn rocky7_settings_expand_to_the_documented_pipelines() {
     assert_eq!(
         spec.drive,
         DynamicsSpec {
-            stages: vec![delay.clone(), StageSpec::Lag { tau_s: 0.1 }]
+            stages: vec![
+                delay.clone(),
+                StageSpec::Lag {
+                    tau_s: 0.1,
+                    hold: roughtraj_actuator::Hold::Linear,
+                }
+            ]
         }
     );
     let limit = std::f64::consts::FRAC_PI_3;
@@ -97,7 +103,10 @@ fn rocky7_settings_expand_to_the_documented_pipelines() {
                     min: Some(-limit),
                     max: Some(limit)
                 },
-                StageSpec::Lag { tau_s: 0.2 },
+                StageSpec::Lag {
+                    tau_s: 0.2,
+                    hold: roughtraj_actuator::Hold::Linear,
+                },
             ]
         }
     );

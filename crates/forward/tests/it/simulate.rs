@@ -119,7 +119,7 @@ fn terminal_only_and_full_trajectory_are_bit_identical() {
             .unwrap();
         assert_eq!(last, end);
         assert_eq!(streamed, traj.samples, "{integrator:?}");
-        assert_eq!(traj.samples.len(), sim.step_count(&c).unwrap() + 1);
+        assert_eq!(traj.samples.len(), sim.step_count(&hill, &c).unwrap() + 1);
         assert_eq!(traj.samples[0].t, 0.0);
         assert_eq!(end.t, 3.0, "the last step lands exactly on t_f");
         assert_eq!(
@@ -234,14 +234,18 @@ fn actuator_lag_delays_the_response_like_a_first_order_lag() {
     };
     let mut lagged = rocky7_sim(Actuation::rocky7(&settings).unwrap(), options);
     let mut ideal = rocky7_sim(Actuation::rocky7_ideal(), options);
-    // From rest, a step to 1 m/s straight ahead.
+    // From rest, a step to 1 m/s straight ahead. RK4 steps the actuators by half steps, and
+    // the lag's linear hold sees the jump as a ramp over the first half step (0.01 s), then
+    // a held command: y(d) = 1 − (τ/d)(1 − e^(−d/τ)), y(t) = 1 − (1 − y(d)) e^(−(t − d)/τ).
     let c = PolynomialControls::cubic_linear(1.0, 0.0, [0.0; 4], 1.0).unwrap();
     let rest = start(0.0, 0.0);
     let traj = lagged
         .simulate_trajectory(&Plane::FLAT, &rest, &c, Some(50))
         .unwrap();
-    for s in &traj.samples {
-        let expected = 1.0 - (-s.t / tau).exp();
+    let d = 0.01;
+    let y_d = 1.0 + (tau / d) * (-d / tau).exp_m1();
+    for s in traj.samples.iter().skip(1) {
+        let expected = 1.0 - (1.0 - y_d) * (-(s.t - d) / tau).exp();
         assert!(
             (s.v - expected).abs() < 1e-9,
             "t {} v {} vs {expected}",
@@ -336,7 +340,7 @@ fn invalid_inputs_are_typed_errors() {
     ));
     let huge = PolynomialControls::cubic_linear(1.0, 0.0, [0.0; 4], 1e9).unwrap();
     assert!(matches!(
-        sim.step_count(&huge),
+        sim.step_count(&roughtraj_terrain::Plane::FLAT, &huge),
         Err(ForwardError::TooManySteps { .. })
     ));
     let _ = RockerBogie::rocky7().wheel_count();
@@ -360,7 +364,7 @@ fn replaying_the_recorded_attitudes_reproduces_the_full_euler_motion() {
         ..Default::default()
     })
     .unwrap();
-    let mut sim = rocky7_sim(actuation, SimOptions::default());
+    let mut sim = rocky7_sim(actuation, SimOptions::paper());
     let c = PolynomialControls::cubic_linear(0.8, 0.1, [0.1, -0.02, 0.001, 0.0], 4.0).unwrap();
     let s = start(0.8, 0.1);
     let full = sim.simulate_trajectory(&waves, &s, &c, None).unwrap();

@@ -5,6 +5,7 @@
 mod common;
 mod crater;
 mod failures;
+mod integration;
 mod planar;
 mod robustness;
 mod rough;

@@ -125,13 +125,31 @@ fn fast_flat_model_solves_the_same_problem_to_within_the_euler_error() {
         GeneratorOptions::fast_flat(),
     )
     .unwrap();
-    let mut default = ideal();
+    // The paper's Euler model (2.5 cm steps) as the comparison.
+    let mut default = Generator::new(
+        roughtraj_suspension::Settler::new(
+            roughtraj_suspension::RockerBogie::rocky7(),
+            roughtraj_suspension::ContactModel::Disc,
+            roughtraj_suspension::SettleOptions::default(),
+        ),
+        roughtraj_actuator::Actuation::rocky7_ideal(),
+        roughtraj_forward::SimOptions::paper(),
+        GeneratorOptions::default(),
+    )
+    .unwrap();
     let a = fast.solve_flat(&origin(1.0), &goal).unwrap();
     let b = default.solve_flat(&origin(1.0), &goal).unwrap();
     assert!(a.converged() && b.converged());
     // the RK4 model takes ~8× fewer steps (20 cm vs 2.5 cm)
-    let n_fast = fast.flat_simulator().step_count(&a.controls).unwrap();
-    let n_default = default.flat_simulator().step_count(&b.controls).unwrap();
+    let flat = roughtraj_terrain::Plane::FLAT;
+    let n_fast = fast
+        .flat_simulator()
+        .step_count(&flat, &a.controls)
+        .unwrap();
+    let n_default = default
+        .flat_simulator()
+        .step_count(&flat, &b.controls)
+        .unwrap();
     assert!(n_default >= 7 * n_fast, "{n_default} vs {n_fast}");
     // the RK4 answer driven by the Euler model misses by Euler's O(ds) error only
     let end = default
