@@ -40,6 +40,38 @@ pub enum Command {
     /// Run the paper's crater example with built-in defaults and write its files and plot.
     #[command(after_help = DEMO_HELP)]
     Demo(DemoArgs),
+    /// Write the 3D view of a plan file: one self-contained HTML page (opens offline).
+    #[command(after_help = VIEW_HELP)]
+    View(ViewArgs),
+}
+
+const VIEW_HELP: &str = "\
+Example:
+  roughtraj plan examples/crater.toml --out plan.json
+  roughtraj view plan.json --out view.html
+
+PLAN.json is a plan written by `roughtraj plan SCENARIO --out FILE.json`; its terrain comes from
+the scenario named in its report (or beside it, or --scenario FILE). The page inlines three.js,
+its script and the data: it makes no network request. It shows the terrain (height-shaded, with
+contours), the rover (Rocky 7's rockers, bogies and wheels at each sample's joint angles) driving
+the 3D path, the start and goal; drag to orbit, right-drag to pan, wheel to zoom. `plan --view`
+and `demo` also draw the 2D (flat-ground) solution's path.
+
+Exit codes:
+  0 ok, 1 bad input (unreadable plan or scenario) or cannot write the page, 2 usage.";
+
+/// Arguments of `roughtraj view`.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// The plan file (.json from `roughtraj plan --out`).
+    #[arg(value_name = "PLAN.json")]
+    pub input: PathBuf,
+    /// The page to write (.html).
+    #[arg(long, value_name = "FILE.html")]
+    pub out: PathBuf,
+    /// The plan's scenario, if not found where its report says.
+    #[arg(long, value_name = "SCENARIO")]
+    pub scenario: Option<PathBuf>,
 }
 
 const PLAN_HELP: &str = "\
@@ -89,8 +121,8 @@ Example:
 
 Writes into the output directory: crater.toml (the scenario used; `roughtraj plan crater.toml`
 reproduces it), trajectory-2d.csv (the flat-ground (2D) solution driven on the crater),
-trajectory-3d.csv (the 3D solution), report.json, crater.svg and crater.png (the figure), and
-prints the summary.
+trajectory-3d.csv (the 3D solution), report.json, crater.svg and crater.png (the figure),
+crater.html (the 3D view, self-contained), and prints the summary.
 
 Exit codes:
   0 ok, 1 cannot write the output directory, 2 usage, 3 did not converge.";
@@ -110,6 +142,9 @@ pub struct PlanArgs {
     /// Print a JSON report on stdout instead of the human summary.
     #[arg(long)]
     pub json: bool,
+    /// Write the 3D view: one self-contained .html page (see `roughtraj view --help`).
+    #[arg(long, value_name = "FILE.html")]
+    pub view: Option<PathBuf>,
 }
 
 /// Vehicle presets.

@@ -9,13 +9,14 @@ use crate::plan::{self, PlanRun};
 use crate::{CliError, plot, table};
 
 /// The files a demo writes, relative to its output directory.
-pub const DEMO_FILES: [&str; 6] = [
+pub const DEMO_FILES: [&str; 7] = [
     "crater.toml",
     "trajectory-2d.csv",
     "trajectory-3d.csv",
     "report.json",
     "crater.svg",
     "crater.png",
+    "crater.html",
 ];
 
 /// Runs the demo into `out_dir`; returns the run and the files written.
@@ -54,6 +55,9 @@ pub fn run_demo(name: DemoName, out_dir: &Path) -> Result<(PlanRun, Vec<PathBuf>
         plot::draw(&figure, &p)?;
         written.push(p);
     }
+    let p = out_dir.join("crater.html");
+    crate::view::write_plan_view(&run, &p)?;
+    written.push(p);
     Ok((run, written))
 }
 

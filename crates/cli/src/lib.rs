@@ -63,6 +63,7 @@ pub mod plan;
 pub mod plot;
 pub mod settle;
 pub mod table;
+pub mod view;
 
 pub use cli::{Cli, Command};
 pub use error::CliError;
@@ -73,5 +74,6 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
         Command::Plan(args) => plan::run(args),
         Command::Settle(args) => settle::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::View(args) => view::run(args),
     }
 }

@@ -544,6 +544,9 @@ pub fn run(args: &PlanArgs) -> Result<(), CliError> {
     if let Some(p) = &args.plot {
         plot::check_extension(p)?;
     }
+    if let Some(v) = &args.view {
+        crate::view::check_extension(v)?;
+    }
     let scenario = Scenario::from_path(&args.scenario)?;
     let base = args.scenario.parent().unwrap_or(Path::new("."));
     let run = solve(scenario, &args.scenario, base)?;
@@ -560,6 +563,9 @@ pub fn run(args: &PlanArgs) -> Result<(), CliError> {
     }
     if let Some(p) = &args.plot {
         plot::draw(&run.figure(), p)?;
+    }
+    if let Some(v) = &args.view {
+        crate::view::write_plan_view(&run, v)?;
     }
     match &run.failure {
         None => Ok(()),

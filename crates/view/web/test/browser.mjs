@@ -1,0 +1,283 @@
+// End-to-end test of roughtraj view pages in headless Chromium, driven as a person would: open
+// the page, look (is anything drawn?), drag the time slider, press play, change the speed,
+// orbit, zoom, reset the view; and check the page's readout against the plan's CSV.
+//
+//   node browser.mjs [--screenshots DIR] PAGE.html TRAJECTORY.csv [PAGE.html TRAJECTORY.csv …]
+//
+// Chromium: $CHROMIUM or /usr/bin/chromium (Debian's package). Prints one line per check and
+// closes with "browser: N passed, M failed"; exits 1 if any check failed.
+import { chromium } from 'playwright-core';
+import { readFileSync, mkdirSync, writeFileSync, existsSync } from 'node:fs';
+import { resolve, basename, join } from 'node:path';
+import { pathToFileURL } from 'node:url';
+
+const args = process.argv.slice(2);
+let screenshotDir = null;
+if (args[0] === '--screenshots') {
+  screenshotDir = resolve(args[1]);
+  args.splice(0, 2);
+  mkdirSync(screenshotDir, { recursive: true });
+}
+if (args.length === 0 || args.length % 2 !== 0) {
+  console.error('usage: node browser.mjs [--screenshots DIR] PAGE.html TRAJECTORY.csv [...]');
+  process.exit(2);
+}
+const executablePath = process.env.CHROMIUM || '/usr/bin/chromium';
+if (!existsSync(executablePath)) {
+  console.error(`browser: no Chromium at ${executablePath}; install Debian's chromium (apt-get install chromium) or set CHROMIUM`);
+  process.exit(1);
+}
+
+let passed = 0;
+let failed = 0;
+function check(name, ok, detail = '') {
+  if (ok) passed += 1;
+  else failed += 1;
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${name}${detail ? ` (${detail})` : ''}`);
+}
+
+/** The CSV as { header: [...], rows: [[numbers]] }. */
+function readCsv(path) {
+  const lines = readFileSync(path, 'utf8').trim().split(/\r?\n/);
+  const header = lines[0].split(',');
+  const rows = lines.slice(1).map((l) => l.split(',').map(Number));
+  return { header, rows, col: (name) => header.indexOf(name) };
+}
+
+// Readout keys and the digits the page shows them with: checked against the CSV.
+const READOUT = { t: 3, x: 4, y: 4, z: 4, roll: 4, pitch: 4, yaw: 4, v: 3, omega: 3,
+  rocker_left: 4, rocker_right: 4, bogie_left: 4, bogie_right: 4 };
+
+async function readout(page) {
+  return page.$$eval('#readout td.value', (cells) => Object.fromEntries(
+    cells.map((c) => [c.dataset.key, { text: c.textContent, value: Number(c.dataset.value) }])));
+}
+
+/** Every readout value equals row `i` of the CSV (exactly), and its text rounds it. */
+function readoutMatches(r, csv, i) {
+  const problems = [];
+  for (const [key, digits] of Object.entries(READOUT)) {
+    const c = csv.col(key);
+    if (c < 0) { problems.push(`CSV has no ${key}`); continue; }
+    const want = csv.rows[i][c];
+    const got = r[key];
+    if (!got) { problems.push(`no readout for ${key}`); continue; }
+    if (got.value !== want) problems.push(`${key} = ${got.value}, CSV ${want}`);
+    if (Math.abs(Number(got.text) - want) > 0.5 * 10 ** -digits + 1e-12) problems.push(`${key} shows ${got.text}, CSV ${want}`);
+  }
+  return problems;
+}
+
+const BACKGROUND = [0xdf, 0xe6, 0xee];
+
+/** Pixel statistics of PNG screenshots, decoded by the browser itself on a blank page. */
+async function pixelStats(helper, pngA, pngB = null) {
+  return helper.evaluate(async ([a, b, bg]) => {
+    const decode = async (b64) => {
+      const blob = await (await fetch(`data:image/png;base64,${b64}`)).blob();
+      const bitmap = await createImageBitmap(blob);
+      const canvas = new OffscreenCanvas(bitmap.width, bitmap.height);
+      const ctx = canvas.getContext('2d');
+      ctx.drawImage(bitmap, 0, 0);
+      return ctx.getImageData(0, 0, bitmap.width, bitmap.height).data;
+    };
+    const pa = await decode(a);
+    let nonBackground = 0;
+    for (let k = 0; k < pa.length; k += 4) {
+      if (Math.abs(pa[k] - bg[0]) > 6 || Math.abs(pa[k + 1] - bg[1]) > 6 || Math.abs(pa[k + 2] - bg[2]) > 6) nonBackground += 1;
+    }
+    let differing = null;
+    if (b) {
+      const pb = await decode(b);
+      differing = 0;
+      for (let k = 0; k < pa.length; k += 4) {
+        if (pa[k] !== pb[k] || pa[k + 1] !== pb[k + 1] || pa[k + 2] !== pb[k + 2]) differing += 1;
+      }
+    }
+    return { pixels: pa.length / 4, nonBackground, differing };
+  }, [pngA.toString('base64'), pngB ? pngB.toString('base64') : null, BACKGROUND]);
+}
+
+/** Largest | |centre − contact| − r | over the wheels at sample i (m). */
+async function wheelContactGap(page, csv, i) {
+  const { centres, radius } = await page.evaluate(() => ({
+    centres: window.roughtrajView.wheelCentres(), radius: window.roughtrajView.wheelRadius }));
+  let worst = 0;
+  for (const [name, c] of Object.entries(centres)) {
+    const p = ['x', 'y', 'z'].map((a) => csv.rows[i][csv.col(`${name}_${a}`)]);
+    const d = Math.hypot(c[0] - p[0], c[1] - p[1], c[2] - p[2]);
+    worst = Math.max(worst, Math.abs(d - radius));
+  }
+  return worst;
+}
+
+async function dragSliderTo(page, fraction) {
+  const box = await page.locator('#time').boundingBox();
+  const y = box.y + box.height / 2;
+  const value = Number(await page.locator('#time').inputValue());
+  const max = Number(await page.locator('#time').getAttribute('max'));
+  // Grab the thumb where it is, then drag.
+  const thumb = 8; // px: half the thumb, where Chromium's track starts and ends
+  const at = (f) => box.x + thumb + f * (box.width - 2 * thumb);
+  await page.mouse.move(at(value / max), y);
+  await page.mouse.down();
+  await page.mouse.move(at((value / max + fraction) / 2), y, { steps: 5 });
+  await page.mouse.move(at(fraction), y, { steps: 5 });
+  await page.mouse.up();
+}
+
+async function shot(page) {
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  return page.locator('#view canvas').screenshot();
+}
+
+async function testPage(browser, helper, pagePath, csvPath) {
+  const name = basename(pagePath);
+  console.log(`# ${name} against ${basename(csvPath)}`);
+  const csv = readCsv(csvPath);
+  const url = pathToFileURL(resolve(pagePath)).href;
+  const context = await browser.newContext({ viewport: { width: 1024, height: 640 } });
+  const page = await context.newPage();
+  const errors = [];
+  const requests = [];
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  page.on('pageerror', (e) => errors.push(String(e)));
+  page.on('request', (r) => {
+    const u = r.url();
+    if (u !== url && !u.startsWith('data:') && !u.startsWith('blob:')) requests.push(u);
+  });
+  await page.goto(url);
+  const ready = await page.waitForSelector('body[data-ready="true"]', { timeout: 60000 })
+    .then(() => true, () => false);
+  check(`${name}: the page's script runs to the end`, ready, errors.join(' | '));
+  if (!ready) { await context.close(); return; }
+
+  const n = await page.evaluate(() => window.roughtrajView.sampleCount);
+  check(`${name}: one slider step per CSV row`, n === csv.rows.length && Number(await page.locator('#time').getAttribute('max')) === n - 1,
+    `${n} samples, ${csv.rows.length} rows`);
+
+  const first = await shot(page);
+  if (screenshotDir) writeFileSync(join(screenshotDir, name.replace(/\.html?$/, '.png')), await page.screenshot());
+  const s0 = await pixelStats(helper, first);
+  check(`${name}: the canvas is not blank`, s0.nonBackground > 0.2 * s0.pixels,
+    `${(100 * s0.nonBackground / s0.pixels).toFixed(1)}% of pixels differ from the background`);
+
+  let problems = readoutMatches(await readout(page), csv, 0);
+  check(`${name}: the readout at the first sample is the CSV's first row`, problems.length === 0, problems.join('; '));
+  let gap = await wheelContactGap(page, csv, 0);
+  check(`${name}: every wheel touches its contact point at the first sample`, gap < 1e-3, `worst ${(gap * 1e3).toFixed(3)} mm off the rim`);
+
+  // Drag the slider to 60%: the rover moves, the readout follows the sample.
+  await dragSliderTo(page, 0.6);
+  const i = Number(await page.locator('#time').inputValue());
+  check(`${name}: dragging the slider moves to a later sample`, i > 0.45 * (n - 1) && i < 0.75 * (n - 1), `sample ${i} of ${n - 1}`);
+  const moved = await shot(page);
+  const sm = await pixelStats(helper, first, moved);
+  check(`${name}: the picture changes when the slider moves`, sm.differing > 100, `${sm.differing} pixels differ`);
+  problems = readoutMatches(await readout(page), csv, i);
+  check(`${name}: the readout shows that sample's values`, problems.length === 0, problems.join('; '));
+  gap = await wheelContactGap(page, csv, i);
+  check(`${name}: every wheel touches its contact point there`, gap < 1e-3, `worst ${(gap * 1e3).toFixed(3)} mm off the rim`);
+
+  // Drag to the far right: the last sample, the CSV's last row.
+  await dragSliderTo(page, 1.05);
+  const last = Number(await page.locator('#time').inputValue());
+  problems = readoutMatches(await readout(page), csv, csv.rows.length - 1);
+  check(`${name}: at the end of the slider the readout is the CSV's last row`, last === n - 1 && problems.length === 0,
+    `sample ${last}; ${problems.join('; ')}`);
+  gap = await wheelContactGap(page, csv, n - 1);
+  check(`${name}: every wheel touches its contact point at the last sample`, gap < 1e-3, `worst ${(gap * 1e3).toFixed(3)} mm off the rim`);
+
+  // Play: trajectory time runs at the chosen speed times the wall clock; pause stops it; at the
+  // end playback stops. The rate is measured in the page from the click on play (the test's
+  // round trips take seconds while software WebGL renders the animation); clicks are real
+  // mouse clicks at the button (`force` skips Playwright's wait for two still frames).
+  const measureFromClick = (ms) => page.evaluate((ms) => {
+    window.__rate = null;
+    const t = () => Number(document.querySelector('#readout td.value[data-key="t"]').dataset.value);
+    document.getElementById('play').addEventListener('click', () => {
+      const [w0, t0] = [performance.now(), t()];
+      setTimeout(() => { window.__rate = (t() - t0) / ((performance.now() - w0) / 1000); }, ms);
+    }, { once: true });
+  }, ms);
+  const rate = async () => (await page.waitForFunction(() => window.__rate, null, { timeout: 30000 })).jsonValue();
+  await page.selectOption('#speed', '0.25');
+  await measureFromClick(2000);
+  await page.click('#play', { force: true }); // from the end, play restarts at the start
+  const rQuarter = await rate();
+  await page.click('#play', { force: true });
+  const paused = await page.evaluate(() => window.roughtrajView.index());
+  await page.waitForTimeout(500);
+  const still = await page.evaluate(() => window.roughtrajView.index());
+  check(`${name}: pause stops the rover`, paused === still && paused > 0 && paused < n - 1 && (await page.textContent('#play')).includes('play'),
+    `index ${paused} → ${still}`);
+  await page.selectOption('#speed', '4');
+  await measureFromClick(600);
+  await page.click('#play', { force: true }); // resumes where it paused
+  const rFour = await rate();
+  // Loose bounds: the readout shows whole samples, updated once per (slow, software) frame.
+  check(`${name}: play at ¼× runs trajectory time at a quarter of the wall clock`, rQuarter > 0.12 && rQuarter < 0.4,
+    `${rQuarter.toFixed(3)} s per s`);
+  check(`${name}: at 4× it runs about sixteen times faster than at ¼×`, rFour > 2.0 && rFour < 6 && rFour > 8 * rQuarter,
+    `${rFour.toFixed(2)} s per s`);
+  const stopped = await page.waitForFunction((last) => window.roughtrajView.index() === last
+    && document.getElementById('play').textContent.includes('play'), n - 1, { timeout: 30000 }).then(() => true, () => false);
+  check(`${name}: playback stops at the last sample`, stopped);
+
+  // Orbit (left drag), zoom (wheel), then reset the view: back to the same picture.
+  await page.locator('#time').focus();
+  await page.keyboard.press('Home');
+  await page.locator('#time').blur(); // no focus ring in the pictures compared
+  const view = await page.locator('#view canvas').boundingBox();
+  const cx = view.x + view.width / 2, cy = view.y + view.height / 2;
+  await page.mouse.move(cx, cy);
+  const home = await shot(page);
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  await page.mouse.move(cx + 180, cy + 40, { steps: 8 });
+  await page.mouse.up();
+  const orbited = await shot(page);
+  await page.mouse.wheel(0, -600);
+  await page.waitForTimeout(200);
+  const zoomed = await shot(page);
+  await page.click('#reset');
+  await page.mouse.move(cx, cy); // off the button: no hover highlight in the picture
+  const reset = await shot(page);
+  const so = await pixelStats(helper, home, orbited);
+  const sz = await pixelStats(helper, orbited, zoomed);
+  const sr = await pixelStats(helper, home, reset);
+  check(`${name}: dragging on the view orbits the camera`, so.differing > 0.1 * so.pixels, `${so.differing} pixels differ`);
+  check(`${name}: the mouse wheel zooms`, sz.differing > 0.1 * sz.pixels, `${sz.differing} pixels differ`);
+  check(`${name}: reset view restores the first view`, sr.differing < 0.002 * sr.pixels, `${sr.differing} pixels differ`);
+  if (screenshotDir && sr.differing >= 0.002 * sr.pixels) {
+    writeFileSync(join(screenshotDir, `${name}-home.png`), home);
+    writeFileSync(join(screenshotDir, `${name}-reset.png`), reset);
+  }
+
+  check(`${name}: no console errors`, errors.length === 0, errors.slice(0, 3).join(' | '));
+  check(`${name}: no network request`, requests.length === 0, requests.slice(0, 3).join(' '));
+  await context.close();
+}
+
+const started = Date.now();
+const browser = await chromium.launch({
+  executablePath,
+  headless: true,
+  // As /work/.library/env/machines/rust.md prescribes for this machine's closed network; a fresh
+  // profile directory is Playwright's default. SwiftShader gives WebGL without a GPU.
+  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+    '--disable-background-networking', '--disable-component-update', '--disable-sync',
+    '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
+});
+try {
+  const helperContext = await browser.newContext();
+  const helper = await helperContext.newPage();
+  for (let k = 0; k < args.length; k += 2) await testPage(browser, helper, args[k], args[k + 1]);
+} catch (e) {
+  check('the browser test ran to the end', false, String(e && e.stack || e));
+} finally {
+  await browser.close();
+}
+console.log(`browser test: ${((Date.now() - started) / 1000).toFixed(1)} s`);
+console.log(`browser: ${passed} passed, ${failed} failed`);
+process.exit(failed === 0 && passed > 0 ? 0 : 1);
