@@ -192,15 +192,23 @@ async function testPage(browser, helper, pagePath, csvPath) {
   // end playback stops. The rate is measured in the page from the click on play (the test's
   // round trips take seconds while software WebGL renders the animation); clicks are real
   // mouse clicks at the button (`force` skips Playwright's wait for two still frames).
+  // The rate is the slope of the readout's t against the wall clock at the moments the readout
+  // changes (a MutationObserver stamps each change), so slow frames do not bias it.
   const measureFromClick = (ms) => page.evaluate((ms) => {
     window.__rate = null;
-    const t = () => Number(document.querySelector('#readout td.value[data-key="t"]').dataset.value);
+    const cell = document.querySelector('#readout td.value[data-key="t"]');
     document.getElementById('play').addEventListener('click', () => {
-      const [w0, t0] = [performance.now(), t()];
-      setTimeout(() => { window.__rate = (t() - t0) / ((performance.now() - w0) / 1000); }, ms);
+      const stamps = [];
+      const observer = new MutationObserver(() => stamps.push([performance.now(), Number(cell.dataset.value)]));
+      observer.observe(cell, { attributes: true, attributeFilter: ['data-value'] });
+      setTimeout(() => {
+        observer.disconnect();
+        const [a, b] = [stamps[0], stamps[stamps.length - 1]];
+        window.__rate = stamps.length >= 2 && b[0] > a[0] ? (b[1] - a[1]) / ((b[0] - a[0]) / 1000) : -1;
+      }, ms);
     }, { once: true });
   }, ms);
-  const rate = async () => (await page.waitForFunction(() => window.__rate, null, { timeout: 30000 })).jsonValue();
+  const rate = async () => (await page.waitForFunction(() => window.__rate !== null && window.__rate, null, { timeout: 30000 })).jsonValue();
   await page.selectOption('#speed', '0.25');
   await measureFromClick(2000);
   await page.click('#play', { force: true }); // from the end, play restarts at the start
@@ -215,10 +223,10 @@ async function testPage(browser, helper, pagePath, csvPath) {
   await measureFromClick(600);
   await page.click('#play', { force: true }); // resumes where it paused
   const rFour = await rate();
-  // Loose bounds: the readout shows whole samples, updated once per (slow, software) frame.
-  check(`${name}: play at ¼× runs trajectory time at a quarter of the wall clock`, rQuarter > 0.12 && rQuarter < 0.4,
+  // ±20%: the readout shows whole samples (25 ms steps of trajectory time).
+  check(`${name}: play at ¼× runs trajectory time at a quarter of the wall clock`, rQuarter > 0.18 && rQuarter < 0.32,
     `${rQuarter.toFixed(3)} s per s`);
-  check(`${name}: at 4× it runs about sixteen times faster than at ¼×`, rFour > 2.0 && rFour < 6 && rFour > 8 * rQuarter,
+  check(`${name}: at 4× it runs at four times the wall clock`, rFour > 3.2 && rFour < 4.8,
     `${rFour.toFixed(2)} s per s`);
   const stopped = await page.waitForFunction((last) => window.roughtrajView.index() === last
     && document.getElementById('play').textContent.includes('play'), n - 1, { timeout: 30000 }).then(() => true, () => false);
