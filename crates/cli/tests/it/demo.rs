@@ -11,6 +11,11 @@ fn demo_writes_its_files_and_its_scenario_reproduces_the_plan() {
     for f in roughtraj_cli::demo::DEMO_FILES {
         assert!(dir.join(f).exists(), "{f} missing");
     }
+    let page = std::fs::metadata(dir.join("crater.html")).unwrap().len();
+    assert!(
+        page <= 2_000_000,
+        "the crater demo page is {page} bytes (budget 2 MB)"
+    );
     assert_eq!(
         &std::fs::read(dir.join("crater.png")).unwrap()[..4],
         b"\x89PNG"

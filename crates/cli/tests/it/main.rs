@@ -7,3 +7,4 @@ mod demo;
 mod errors;
 mod plan;
 mod settle;
+mod view;
