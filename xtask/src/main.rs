@@ -17,7 +17,8 @@ Tasks:
                        `npm ci --prefix crates/view/web/test`; ROUGHTRAJ_SKIP_BROWSER=1 skips it
                        explicitly, never under CI)
   bench [FILTER]       run the criterion benchmarks (release), optionally filtered
-  experiment [--quick] run the paper's experiments and write docs/results.md (release)
+  experiment [--quick] run the paper's experiments and write docs/results.md (release);
+                       experiment integrators [TRIALS]: the integrator study (docs/models.md)
   help                 this text
 ";
 
