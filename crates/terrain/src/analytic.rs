@@ -7,7 +7,7 @@ use crate::{Domain, Terrain, TerrainError, TerrainSample};
 
 /// A constructor parameter that is out of range.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error("parameter `{field}` = {value} is invalid: it must be {requirement}")]
+#[error("parameter `{field}` = {} is invalid: it must be {requirement}", crate::Num(*value))]
 pub struct ParameterError {
     /// Name of the offending field (as in [`crate::TerrainSpec`]).
     pub field: &'static str,
@@ -30,6 +30,44 @@ pub(crate) fn check_finite(field: &'static str, value: f64) -> Result<f64, Param
             field,
             value,
             requirement: FINITE,
+        })
+    }
+}
+
+/// Largest |height| (and amplitude, depth) accepted, m: f64 resolves 10⁶ m to 10⁻¹⁰ m, while at
+/// 10¹⁵ m one unit in the last place is 0.125 m and attitudes come out wrong. Express heights
+/// relative to a local datum.
+pub const MAX_HEIGHT_M: f64 = 1e6;
+/// Largest |x|, |y| of a terrain feature or offset accepted, m (covers UTM northings; 10⁻⁹ m
+/// resolution).
+pub const MAX_COORDINATE_M: f64 = 1e7;
+/// Requirement text for heights.
+pub(crate) const HEIGHT: &str =
+    "finite with |value| <= 1e6 m (larger heights lose precision: subtract a local datum)";
+/// Requirement text for horizontal coordinates.
+pub(crate) const COORDINATE: &str =
+    "finite with |value| <= 1e7 m (larger coordinates lose precision: use a local origin)";
+
+pub(crate) fn check_height(field: &'static str, value: f64) -> Result<f64, ParameterError> {
+    if value.is_finite() && value.abs() <= MAX_HEIGHT_M {
+        Ok(value)
+    } else {
+        Err(ParameterError {
+            field,
+            value,
+            requirement: HEIGHT,
+        })
+    }
+}
+
+pub(crate) fn check_coordinate(field: &'static str, value: f64) -> Result<f64, ParameterError> {
+    if value.is_finite() && value.abs() <= MAX_COORDINATE_M {
+        Ok(value)
+    } else {
+        Err(ParameterError {
+            field,
+            value,
+            requirement: COORDINATE,
         })
     }
 }
@@ -77,7 +115,7 @@ impl Plane {
     /// A plane with validated (finite) parameters.
     pub fn new(height: f64, slope_x: f64, slope_y: f64) -> Result<Self, ParameterError> {
         Ok(Plane {
-            height: check_finite("height", height)?,
+            height: check_height("height", height)?,
             slope_x: check_finite("slope_x", slope_x)?,
             slope_y: check_finite("slope_y", slope_y)?,
         })
@@ -145,7 +183,7 @@ impl Wave {
         // A wave constant along one axis (a corrugation) needs one sin_cos per sample, not two:
         // with k = 0 the argument k·x + p is exactly p for every finite x.
         Ok(Wave {
-            amplitude: check_finite("amplitude", amplitude)?,
+            amplitude: check_height("amplitude", amplitude)?,
             kx,
             ky,
             phase_x,
@@ -215,9 +253,9 @@ impl Bump {
     pub fn new(amplitude: f64, cx: f64, cy: f64, sigma: f64) -> Result<Self, ParameterError> {
         let sigma = check_positive("sigma", sigma)?;
         Ok(Bump {
-            amplitude: check_finite("amplitude", amplitude)?,
-            cx: check_finite("cx", cx)?,
-            cy: check_finite("cy", cy)?,
+            amplitude: check_height("amplitude", amplitude)?,
+            cx: check_coordinate("cx", cx)?,
+            cy: check_coordinate("cy", cy)?,
             sigma,
             inv_sigma2: 1.0 / (sigma * sigma),
         })
@@ -292,11 +330,11 @@ impl Crater {
         rim_width: f64,
     ) -> Result<Self, ParameterError> {
         Ok(Crater {
-            cx: check_finite("cx", cx)?,
-            cy: check_finite("cy", cy)?,
+            cx: check_coordinate("cx", cx)?,
+            cy: check_coordinate("cy", cy)?,
             radius: check_positive("radius", radius)?,
-            depth: check_finite("depth", depth)?,
-            rim_height: check_finite("rim_height", rim_height)?,
+            depth: check_height("depth", depth)?,
+            rim_height: check_height("rim_height", rim_height)?,
             rim_width: check_positive("rim_width", rim_width)?,
         })
     }

@@ -1,6 +1,6 @@
 //! Combinators: [`Sum`] of terrains and a [`Transformed`] (rotated and translated) copy.
 
-use crate::analytic::{ParameterError, check_finite, check_point};
+use crate::analytic::{ParameterError, check_coordinate, check_finite, check_point};
 use crate::{Domain, Terrain, TerrainError, TerrainSample};
 
 /// The sum h(x, y) = Σᵢ hᵢ(x, y) of terrains; its gradient is the sum of the gradients.
@@ -99,8 +99,8 @@ pub struct Transformed<T: Terrain> {
 impl<T: Terrain> Transformed<T> {
     /// `inner` rotated by `rotation_rad` then translated by (`dx`, `dy`) metres. All finite.
     pub fn new(inner: T, dx: f64, dy: f64, rotation_rad: f64) -> Result<Self, ParameterError> {
-        let dx = check_finite("dx", dx)?;
-        let dy = check_finite("dy", dy)?;
+        let dx = check_coordinate("dx", dx)?;
+        let dy = check_coordinate("dy", dy)?;
         let rotation_rad = check_finite("rotation", rotation_rad)?;
         let (sin, cos) = rotation_rad.sin_cos();
         let domain = match inner.domain() {

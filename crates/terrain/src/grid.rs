@@ -27,7 +27,7 @@ use crate::{Domain, Terrain, TerrainError, TerrainSample};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GridError {
     /// A spacing is zero, negative or not finite.
-    #[error("grid `{field}` = {value} must be finite and > 0 (metres between adjacent nodes)")]
+    #[error("grid `{field}` = {} must be finite and > 0 (metres between adjacent nodes)", crate::Num(*value))]
     NonPositiveSpacing {
         /// `spacing_x` or `spacing_y`.
         field: &'static str,
@@ -35,11 +35,35 @@ pub enum GridError {
         value: f64,
     },
     /// The origin is not finite.
-    #[error("grid `{field}` = {value} must be finite (world coordinate of node (0, 0), metres)")]
+    #[error("grid `{field}` = {} must be finite (world coordinate of node (0, 0), metres)", crate::Num(*value))]
     NonFiniteOrigin {
         /// `origin_x` or `origin_y`.
         field: &'static str,
         /// The value given.
+        value: f64,
+    },
+    /// The origin is so far from (0, 0) that f64 coordinates lose precision.
+    #[error(
+        "grid `{field}` = {} m is beyond ±1e7 m, where coordinates lose precision; use a local origin",
+        crate::Num(*value)
+    )]
+    FarOrigin {
+        /// `origin_x` or `origin_y`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A height so large that f64 loses sub-millimetre precision.
+    #[error(
+        "grid height {} m at column {col}, row {row} (row 0 = south) is beyond ±1e6 m, where heights lose precision; subtract a local datum",
+        crate::Num(*value)
+    )]
+    FarHeight {
+        /// Column index.
+        col: usize,
+        /// Row index (0 = south).
+        row: usize,
+        /// The height.
         value: f64,
     },
     /// Fewer than 2 nodes along an axis: no cell to interpolate in.
@@ -109,6 +133,9 @@ impl GridGeometry {
             if !value.is_finite() {
                 return Err(GridError::NonFiniteOrigin { field, value });
             }
+            if value.abs() > crate::analytic::MAX_COORDINATE_M {
+                return Err(GridError::FarOrigin { field, value });
+            }
         }
         let (ncols, nrows) = (self.ncols, self.nrows);
         if ncols < 2 || nrows < 2 {
@@ -160,6 +187,16 @@ impl Grid {
             return Err(GridError::InfiniteHeight {
                 col: k % geometry.ncols,
                 row: k / geometry.ncols,
+            });
+        }
+        if let Some(k) = heights
+            .iter()
+            .position(|h| h.abs() > crate::analytic::MAX_HEIGHT_M)
+        {
+            return Err(GridError::FarHeight {
+                col: k % geometry.ncols,
+                row: k / geometry.ncols,
+                value: heights[k],
             });
         }
         Ok(Grid { geometry, heights })

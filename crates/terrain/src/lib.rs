@@ -52,14 +52,16 @@
 
 pub mod analytic;
 pub mod compose;
+pub mod fmt;
 pub mod grid;
 pub mod io;
 pub mod spec;
 
 pub use analytic::{Analytic, Bump, Crater, ParameterError, Plane, Wave};
 pub use compose::{Sum, Transformed};
+pub use fmt::Num;
 pub use grid::{EdgeMode, Grid, GridError, GridGeometry, GridTerrain, Interpolation};
-pub use io::{GridIoError, read_grid_file};
+pub use io::{GridIoError, ReadLimits, read_grid_file, read_grid_file_with};
 pub use spec::{TerrainBuildError, TerrainSpec};
 
 use nalgebra::Vector3;
@@ -98,6 +100,28 @@ pub enum Domain {
         /// Largest y, metres.
         y_max: f64,
     },
+}
+
+impl std::fmt::Display for Domain {
+    /// `x ∈ [a, b] m, y ∈ [c, d] m`, or `the whole plane`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Domain::Unbounded => write!(f, "the whole plane"),
+            Domain::Rect {
+                x_min,
+                x_max,
+                y_min,
+                y_max,
+            } => write!(
+                f,
+                "x ∈ [{}, {}] m, y ∈ [{}, {}] m",
+                Num(x_min),
+                Num(x_max),
+                Num(y_min),
+                Num(y_max)
+            ),
+        }
+    }
 }
 
 impl Domain {
@@ -147,7 +171,7 @@ impl Domain {
 pub enum TerrainError {
     /// The point lies outside the terrain's domain.
     #[error(
-        "point ({x:.4}, {y:.4}) m is outside the terrain's domain {domain:?}; extend the map or keep the vehicle on it"
+        "point ({x:.4}, {y:.4}) m is outside the terrain, which covers {domain}; extend the map or keep the vehicle on it"
     )]
     OutOfBounds {
         /// x of the query, metres.

@@ -18,7 +18,7 @@ use crate::Terrain;
 use crate::analytic::{Analytic, Bump, Crater, ParameterError, Plane, Wave};
 use crate::compose::{Sum, Transformed};
 use crate::grid::{EdgeMode, GridTerrain, Interpolation};
-use crate::io::{GridIoError, read_grid_file};
+use crate::io::{GridIoError, ReadLimits, read_grid_file_with};
 
 /// A terrain description, internally tagged by `kind`. Lengths in metres, wave numbers in rad/m,
 /// angles in radians. Unknown fields are rejected.
@@ -124,7 +124,7 @@ pub enum TerrainBuildError {
         source: ParameterError,
     },
     /// A grid file could not be read.
-    #[error("{at}: cannot read grid {path:?}: {source}")]
+    #[error("{at}: cannot read grid {}: {source}", path.display())]
     Grid {
         /// Where in the spec.
         at: String,
@@ -184,10 +184,24 @@ impl TerrainSpec {
     /// Builds the terrain, validating every parameter; grid paths are resolved against
     /// `base_dir`. Errors name the place in the spec (`terrain.terms[2].terrain`) and the field.
     pub fn build(&self, base_dir: &Path) -> Result<Arc<dyn Terrain>, TerrainBuildError> {
-        Ok(self.build_at(base_dir, "terrain")?.into_arc())
+        self.build_with(base_dir, &ReadLimits::default())
     }
 
-    fn build_at(&self, base_dir: &Path, at: &str) -> Result<Built, TerrainBuildError> {
+    /// [`TerrainSpec::build`], reading grid files within `limits`.
+    pub fn build_with(
+        &self,
+        base_dir: &Path,
+        limits: &ReadLimits,
+    ) -> Result<Arc<dyn Terrain>, TerrainBuildError> {
+        Ok(self.build_at(base_dir, "terrain", limits)?.into_arc())
+    }
+
+    fn build_at(
+        &self,
+        base_dir: &Path,
+        at: &str,
+        limits: &ReadLimits,
+    ) -> Result<Built, TerrainBuildError> {
         let param = |source: ParameterError| TerrainBuildError::InvalidParameter {
             at: at.to_string(),
             source,
@@ -239,7 +253,7 @@ impl TerrainSpec {
                 let built = terms
                     .iter()
                     .enumerate()
-                    .map(|(k, t)| t.build_at(base_dir, &format!("{at}.terms[{k}]")))
+                    .map(|(k, t)| t.build_at(base_dir, &format!("{at}.terms[{k}]"), limits))
                     .collect::<Result<Vec<_>, _>>()?;
                 if built.iter().all(|b| matches!(b, Built::Analytic(_))) {
                     let terms: Sum<Analytic> = built
@@ -269,10 +283,12 @@ impl TerrainSpec {
                 edge_mode,
             } => {
                 let full = base_dir.join(path);
-                let grid = read_grid_file(&full).map_err(|source| TerrainBuildError::Grid {
-                    at: at.to_string(),
-                    path: full.clone(),
-                    source,
+                let grid = read_grid_file_with(&full, limits).map_err(|source| {
+                    TerrainBuildError::Grid {
+                        at: at.to_string(),
+                        path: full.clone(),
+                        source,
+                    }
                 })?;
                 Built::Dyn(Arc::new(
                     GridTerrain::new(grid, *interpolation).with_edge_mode(*edge_mode),
@@ -283,7 +299,7 @@ impl TerrainSpec {
                 dy,
                 rotation,
                 terrain,
-            } => match terrain.build_at(base_dir, &format!("{at}.terrain"))? {
+            } => match terrain.build_at(base_dir, &format!("{at}.terrain"), limits)? {
                 Built::Analytic(a) => Built::Dyn(Arc::new(
                     Transformed::new(a, *dx, *dy, *rotation).map_err(param)?,
                 )),

@@ -14,16 +14,22 @@
 //! Keys are case-insensitive and may come in any order. Each value is a cell, and the grid's
 //! nodes are the cell centres: with corner registration (`xllcorner`) the south-west node is at
 //! (xllcorner + cellsize/2, yllcorner + cellsize/2); with centre registration (`xllcenter`) it is at
-//! (xllcenter, yllcenter). Values equal to `NODATA_value` become no-data nodes. Line breaks inside
-//! the data are free: only the total count (ncols·nrows) is checked.
+//! (xllcenter, yllcenter). Values equal to `NODATA_value` become no-data nodes. A row may be
+//! wrapped over several lines, but every row must end at a line break: a row boundary in the
+//! middle of a line ([`GridIoError::RaggedRows`]) means ncols does not match the data (most often
+//! ncols and nrows swapped), and the total count must be ncols·nrows. A file whose every line
+//! holds nrows values on ncols lines is refused as swapped ([`GridIoError::SwappedCounts`]).
 //!
-//! The reader streams the file through a [`BufRead`] line by line and stores each value once.
+//! The reader streams the file through a [`BufRead`] line by line and stores each value once;
+//! [`read_file_with`] bounds the bytes read and the grid size ([`ReadLimits`]) before any height
+//! is stored.
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::Path;
 
-use super::{GridIoError, flip_rows};
+use super::limits::open_bounded;
+use super::{GridIoError, ReadLimits, flip_rows};
 use crate::grid::{Grid, GridError, GridGeometry};
 
 /// Where the header's lower-left coordinates point.
@@ -54,10 +60,15 @@ impl Default for WriteOptions {
     }
 }
 
-/// Reads an ESRI ASCII grid file (buffered, streamed).
+/// Reads an ESRI ASCII grid file (buffered, streamed) within the default [`ReadLimits`].
 pub fn read_file(path: &Path) -> Result<Grid, GridIoError> {
-    let file = File::open(path).map_err(GridIoError::io(None))?;
-    read(BufReader::with_capacity(1 << 16, file))
+    read_file_with(path, &ReadLimits::default())
+}
+
+/// Reads an ESRI ASCII grid file within `limits` (file size, grid size).
+pub fn read_file_with(path: &Path, limits: &ReadLimits) -> Result<Grid, GridIoError> {
+    let file = open_bounded(path, limits.max_bytes).map_err(GridIoError::io(None))?;
+    read_with(BufReader::with_capacity(1 << 16, file), limits)
 }
 
 #[derive(Default)]
@@ -164,8 +175,14 @@ fn positive(line: usize, field: &str, value: f64) -> Result<f64, GridIoError> {
 /// Errors name the line: [`GridIoError::BadHeader`], [`GridIoError::MissingField`],
 /// [`GridIoError::DuplicateField`], [`GridIoError::NonPositiveSpacing`],
 /// [`GridIoError::JunkToken`], [`GridIoError::UndeclaredNan`], [`GridIoError::InfiniteValue`],
-/// [`GridIoError::TooFewValues`], [`GridIoError::TooManyValues`].
-pub fn read<R: BufRead>(mut reader: R) -> Result<Grid, GridIoError> {
+/// [`GridIoError::TooFewValues`], [`GridIoError::TooManyValues`], [`GridIoError::RaggedRows`].
+pub fn read<R: BufRead>(reader: R) -> Result<Grid, GridIoError> {
+    read_with(reader, &ReadLimits::default())
+}
+
+/// [`read`] refusing grids larger than `limits.max_cells` before storing any height (the byte
+/// bound is the caller's reader: see [`read_file_with`]).
+pub fn read_with<R: BufRead>(mut reader: R, limits: &ReadLimits) -> Result<Grid, GridIoError> {
     let mut h = Header::default();
     let mut buf = String::new();
     let mut line_no = 0usize;
@@ -254,14 +271,28 @@ pub fn read<R: BufRead>(mut reader: R) -> Result<Grid, GridIoError> {
         nrows,
     };
     let expected = geometry.validate()?;
+    GridIoError::check_cells(ncols, nrows, limits)?;
     let mut values: Vec<f64> = Vec::new();
     values
         .try_reserve_exact(expected)
         .map_err(|_| GridError::TooLarge { ncols, nrows })?;
     let nodata = h.nodata;
+    // Values per data line: Some(Some(w)) while every line holds w, Some(None) once they differ.
+    let mut line_width: Option<Option<usize>> = None;
+    let mut data_lines = 0usize;
     if !eof {
         loop {
-            for token in buf.split_ascii_whitespace() {
+            let mut tokens = buf.split_ascii_whitespace().enumerate().peekable();
+            if tokens.peek().is_some() {
+                let count = buf.split_ascii_whitespace().count();
+                data_lines += 1;
+                line_width = match line_width {
+                    None => Some(Some(count)),
+                    Some(Some(w)) if w == count => Some(Some(w)),
+                    _ => Some(None),
+                };
+            }
+            while let Some((position, token)) = tokens.next() {
                 let v: f64 = token.parse().map_err(|_| GridIoError::JunkToken {
                     line: line_no,
                     token: truncate(token),
@@ -287,6 +318,18 @@ pub fn read<R: BufRead>(mut reader: R) -> Result<Grid, GridIoError> {
                     });
                 }
                 values.push(v);
+                if values.len().is_multiple_of(ncols)
+                    && values.len() < expected
+                    && tokens.peek().is_some()
+                {
+                    return Err(GridIoError::RaggedRows {
+                        line: line_no,
+                        row: values.len() / ncols,
+                        position: position + 1,
+                        count: buf.split_ascii_whitespace().count(),
+                        ncols,
+                    });
+                }
             }
             buf.clear();
             line_no += 1;
@@ -298,6 +341,9 @@ pub fn read<R: BufRead>(mut reader: R) -> Result<Grid, GridIoError> {
                 break;
             }
         }
+    }
+    if line_width == Some(Some(nrows)) && nrows != ncols && data_lines == ncols {
+        return Err(GridIoError::SwappedCounts { ncols, nrows });
     }
     if values.len() < expected {
         return Err(GridIoError::TooFewValues {

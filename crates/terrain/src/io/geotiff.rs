@@ -1,4 +1,4 @@
-//! GeoTIFF rasters (single-band float32 / float64) georeferenced by the ModelPixelScale and
+//! GeoTIFF rasters (single-band float32 / float64, or 8/16/32-bit integers) georeferenced by the ModelPixelScale and
 //! ModelTiepoint tags, through the `tiff` crate.
 //!
 //! Raster row 0 is the northern row. With scale (Sx, Sy) and tiepoint raster (I, J) ↔ model
@@ -7,6 +7,10 @@
 //! (GTRasterTypeGeoKey in the GeoKeyDirectory). Pixel centres become the grid's nodes. The GDAL
 //! no-data tag (42113) is honoured; a NaN pixel without a NaN no-data declaration is an error.
 //! Rotated rasters (ModelTransformation) are not supported.
+//!
+//! [`read_file_with`] refuses a raster of more than [`ReadLimits::max_cells`] pixels from its
+//! header, before decoding (a small compressed file can expand to gigabytes), and caps the
+//! decoder's buffers accordingly.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Seek, Write};
@@ -16,7 +20,8 @@ use tiff::decoder::{Decoder, DecodingResult, Limits};
 use tiff::encoder::{TiffEncoder, colortype};
 use tiff::tags::Tag;
 
-use super::{GridIoError, flip_rows};
+use super::limits::read_bounded;
+use super::{GridIoError, ReadLimits, flip_rows};
 use crate::grid::{Grid, GridError, GridGeometry};
 
 /// GTRasterTypeGeoKey.
@@ -24,10 +29,28 @@ const RASTER_TYPE_KEY: u16 = 1025;
 /// RasterPixelIsPoint.
 const PIXEL_IS_POINT: u16 = 2;
 
-/// Reads a GeoTIFF file.
+/// Reads a GeoTIFF file within the default [`ReadLimits`].
 pub fn read_file(path: &Path) -> Result<Grid, GridIoError> {
-    let file = File::open(path).map_err(GridIoError::io(None))?;
-    read(BufReader::new(file))
+    read_file_with(path, &ReadLimits::default())
+}
+
+/// Reads a GeoTIFF file within `limits`: a regular file larger than `max_bytes` is refused from
+/// its size; anything else (a pipe, a device) is read into memory up to `max_bytes` (the decoder
+/// needs to seek).
+pub fn read_file_with(path: &Path, limits: &ReadLimits) -> Result<Grid, GridIoError> {
+    let meta = std::fs::metadata(path).map_err(GridIoError::io(None))?;
+    if meta.is_file() {
+        if meta.len() > limits.max_bytes {
+            return Err(GridIoError::InputTooLarge(super::InputTooLarge {
+                limit: limits.max_bytes,
+            }));
+        }
+        let file = File::open(path).map_err(GridIoError::io(None))?;
+        read_with(BufReader::new(file), limits)
+    } else {
+        let bytes = read_bounded(path, limits.max_bytes).map_err(GridIoError::io(None))?;
+        read_with(std::io::Cursor::new(bytes), limits)
+    }
 }
 
 fn bad(tag: &'static str, message: impl Into<String>) -> GridIoError {
@@ -37,13 +60,22 @@ fn bad(tag: &'static str, message: impl Into<String>) -> GridIoError {
     }
 }
 
-/// Reads a single-band float32/float64 GeoTIFF. See the [module docs](self).
+/// Reads a single-band GeoTIFF within the default [`ReadLimits`]. See the [module docs](self).
 pub fn read<R: Read + Seek>(reader: R) -> Result<Grid, GridIoError> {
-    let mut limits = Limits::default();
-    limits.decoding_buffer_size = usize::try_from(1u64 << 32).unwrap_or(usize::MAX);
-    let mut dec = Decoder::new(reader)?.with_limits(limits);
+    read_with(reader, &ReadLimits::default())
+}
+
+/// [`read`], refusing rasters of more than `limits.max_cells` pixels before decoding.
+pub fn read_with<R: Read + Seek>(reader: R, limits: &ReadLimits) -> Result<Grid, GridIoError> {
+    let mut decoder_limits = Limits::default();
+    // 8 bytes per sample at most (float64); a little slack for the decoder's own rounding.
+    let budget = limits.max_cells.saturating_mul(8).saturating_add(1 << 16);
+    decoder_limits.decoding_buffer_size = budget;
+    decoder_limits.intermediate_buffer_size = budget.min(decoder_limits.intermediate_buffer_size);
+    let mut dec = Decoder::new(reader)?.with_limits(decoder_limits);
     let (width, height) = dec.dimensions()?;
     let (ncols, nrows) = (width as usize, height as usize);
+    GridIoError::check_cells(ncols, nrows, limits)?;
     let scale = dec
         .find_tag(Tag::ModelPixelScaleTag)?
         .ok_or(GridIoError::MissingTag {
@@ -97,6 +129,12 @@ pub fn read<R: Read + Seek>(reader: R) -> Result<Grid, GridIoError> {
     let mut values: Vec<f64> = match dec.read_image()? {
         DecodingResult::F64(v) => v,
         DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I8(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U8(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U32(v) => v.into_iter().map(f64::from).collect(),
         other => {
             let name = format!("{other:?}");
             return Err(GridIoError::UnsupportedSampleType {

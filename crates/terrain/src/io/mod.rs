@@ -5,6 +5,9 @@
 
 pub mod esri;
 pub mod geotiff;
+pub mod limits;
+
+pub use limits::{InputTooLarge, ReadLimits};
 
 use std::path::{Path, PathBuf};
 
@@ -45,7 +48,7 @@ pub enum GridIoError {
         field: String,
     },
     /// A spacing (cell size, pixel scale) is zero, negative or not finite.
-    #[error("{location}: `{field}` = {value} must be > 0 (cell size in metres)")]
+    #[error("{location}: `{field}` = {} must be > 0 (cell size in metres)", crate::Num(*value))]
     NonPositiveSpacing {
         /// Where: "line N" or the TIFF tag's name.
         location: String,
@@ -113,8 +116,10 @@ pub enum GridIoError {
         /// What is wrong.
         message: String,
     },
-    /// A raster whose samples are not single-band float32/float64.
-    #[error("unsupported raster sample type {found}; convert to single-band float32 or float64")]
+    /// A raster whose samples are not single-band floats or ≤ 32-bit integers.
+    #[error(
+        "unsupported raster sample type {found}; convert to a single band of float32, float64 or 8/16/32-bit integers"
+    )]
     UnsupportedSampleType {
         /// Description of what was found.
         found: String,
@@ -130,9 +135,54 @@ pub enum GridIoError {
         /// The path given.
         path: PathBuf,
     },
+    /// The file is larger than [`ReadLimits::max_bytes`].
+    #[error("{0}")]
+    InputTooLarge(InputTooLarge),
+    /// The grid has more nodes than [`ReadLimits::max_cells`] (checked before reading heights).
+    #[error(
+        "the grid has {ncols} × {nrows} = {cells} nodes, more than the limit of {limit}; crop or downsample it, or raise ReadLimits::max_cells (the command's --max-grid-cells)"
+    )]
+    TooManyCells {
+        /// Columns.
+        ncols: usize,
+        /// Rows.
+        nrows: usize,
+        /// ncols·nrows (saturated).
+        cells: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// A data row of an ESRI grid does not end at a line break: the rows do not hold `ncols`
+    /// values each (ncols and nrows swapped?).
+    #[error(
+        "line {line}: data row {row} (counting from 1, north first) ends after value {position} of the {count} on this line, not at a line break; each row must hold ncols = {ncols} values: check ncols and nrows (swapped?)"
+    )]
+    RaggedRows {
+        /// 1-based line.
+        line: usize,
+        /// 1-based data row (north first) that ends mid-line.
+        row: usize,
+        /// Position on the line of the row's last value (1-based).
+        position: usize,
+        /// Values on that line.
+        count: usize,
+        /// The header's ncols.
+        ncols: usize,
+    },
+    /// Every data line holds nrows values and there are ncols lines: the header's counts are
+    /// swapped.
+    #[error(
+        "every data line holds nrows = {nrows} values and there are ncols = {ncols} lines: ncols and nrows look swapped; ncols is the number of values per row (west to east), nrows the number of rows (north to south)"
+    )]
+    SwappedCounts {
+        /// The header's ncols.
+        ncols: usize,
+        /// The header's nrows.
+        nrows: usize,
+    },
     /// The chosen no-data value is also a real height of the grid (or not finite).
     #[error(
-        "no-data value {value} is not finite or equals a real height of the grid; pick another (e.g. -9999)"
+        "no-data value {} is not finite or equals a real height of the grid; pick another (e.g. -9999)", crate::Num(*value)
     )]
     BadNoDataValue {
         /// The value chosen.
@@ -142,20 +192,54 @@ pub enum GridIoError {
 
 impl GridIoError {
     pub(crate) fn io(line: Option<usize>) -> impl FnOnce(std::io::Error) -> GridIoError {
-        move |source| GridIoError::Io { line, source }
+        move |source| GridIoError::from_io(line, source)
+    }
+
+    /// An I/O error, or [`GridIoError::InputTooLarge`] when it is a bounded read's limit.
+    pub(crate) fn from_io(line: Option<usize>, source: std::io::Error) -> GridIoError {
+        match source
+            .get_ref()
+            .and_then(|e| e.downcast_ref::<InputTooLarge>())
+        {
+            Some(t) => GridIoError::InputTooLarge(*t),
+            None => GridIoError::Io { line, source },
+        }
+    }
+
+    /// Checks a grid size against `limits` (before anything is allocated).
+    pub(crate) fn check_cells(
+        ncols: usize,
+        nrows: usize,
+        limits: &ReadLimits,
+    ) -> Result<(), GridIoError> {
+        let cells = ncols.saturating_mul(nrows);
+        if cells > limits.max_cells {
+            return Err(GridIoError::TooManyCells {
+                ncols,
+                nrows,
+                cells,
+                limit: limits.max_cells,
+            });
+        }
+        Ok(())
     }
 }
 
 /// Reads a grid file, choosing the reader from the extension: `.asc` → [`esri::read_file`],
 /// `.tif` / `.tiff` → [`geotiff::read_file`] (case-insensitive).
 pub fn read_grid_file(path: &Path) -> Result<Grid, GridIoError> {
+    read_grid_file_with(path, &ReadLimits::default())
+}
+
+/// [`read_grid_file`] within `limits` (file size, grid size).
+pub fn read_grid_file_with(path: &Path, limits: &ReadLimits) -> Result<Grid, GridIoError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     match ext.as_deref() {
-        Some("asc") => esri::read_file(path),
-        Some("tif" | "tiff") => geotiff::read_file(path),
+        Some("asc") => esri::read_file_with(path, limits),
+        Some("tif" | "tiff") => geotiff::read_file_with(path, limits),
         _ => Err(GridIoError::UnknownFormat {
             path: path.to_path_buf(),
         }),

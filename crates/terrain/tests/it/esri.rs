@@ -127,8 +127,8 @@ fn first_data_row_is_the_northern_row_and_corner_registration_offsets_half_a_cel
 }
 
 #[test]
-fn values_may_wrap_lines_and_nan_nodata_is_accepted() {
-    let g = read_str("ncols 3\nnrows 2\nxllcenter 0\nyllcenter 0\ncellsize 1\nnodata_value nan\n1 2\n3 NaN\n\n5 6\n").unwrap();
+fn rows_may_wrap_lines_and_nan_nodata_is_accepted() {
+    let g = read_str("ncols 3\nnrows 2\nxllcenter 0\nyllcenter 0\ncellsize 1\nnodata_value nan\n1 2\n3\nNaN\n\n5 6\n").unwrap();
     assert_eq!(g.node_height(0, 1), Some(1.0));
     assert_eq!(g.node_height(2, 1), Some(3.0));
     assert_eq!(g.node_height(0, 0), None);
@@ -255,5 +255,73 @@ fn writer_rejects_a_nodata_value_that_is_a_real_height() {
             }
         )
         .is_ok()
+    );
+}
+
+#[test]
+fn swapped_ncols_and_nrows_are_rejected_at_the_first_row_that_ends_mid_line() {
+    // A 3-column × 5-row grid written one row per line, with the header's counts swapped.
+    let data = "1 2 3\n4 5 6\n7 8 9\n10 11 12\n13 14 15\n";
+    let good = format!("ncols 3\nnrows 5\nxllcorner 0\nyllcorner 0\ncellsize 1\n{data}");
+    assert!(read_str(&good).is_ok());
+    let swapped = format!("ncols 5\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 1\n{data}");
+    let err = read_str(&swapped).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            GridIoError::RaggedRows {
+                line: 7,
+                row: 1,
+                position: 2,
+                count: 3,
+                ncols: 5
+            }
+        ),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("swapped"), "{err}");
+}
+
+#[test]
+fn a_header_promising_more_cells_than_the_limit_is_refused_before_reading() {
+    use roughtraj_terrain::ReadLimits;
+    let text = "ncols 100000\nnrows 100000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n";
+    let limits = ReadLimits::default();
+    let err = roughtraj_terrain::io::esri::read_with(text.as_bytes(), &limits).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            GridIoError::TooManyCells {
+                cells: 10_000_000_000,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn heights_beyond_a_million_metres_are_refused_for_precision() {
+    let text = "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1e15 1e15\n1e15 1e15\n";
+    let err = read_str(text).unwrap_err();
+    assert!(err.to_string().contains("1e15"), "{err}");
+    assert!(err.to_string().contains("precision"), "{err}");
+}
+
+#[test]
+fn swapped_counts_are_rejected_even_when_rows_would_wrap_evenly() {
+    // 4 columns × 8 rows one row per line, the header saying ncols 8, nrows 4: every "row" of 8
+    // would span two whole lines, so only the line shape gives the swap away.
+    let mut data = String::new();
+    for r in 0..8 {
+        data.push_str(&format!("{r} {r} {r} {r}\n"));
+    }
+    let good = format!("ncols 4\nnrows 8\nxllcorner 0\nyllcorner 0\ncellsize 1\n{data}");
+    assert!(read_str(&good).is_ok());
+    let swapped = format!("ncols 8\nnrows 4\nxllcorner 0\nyllcorner 0\ncellsize 1\n{data}");
+    let err = read_str(&swapped).unwrap_err();
+    assert!(
+        matches!(err, GridIoError::SwappedCounts { ncols: 8, nrows: 4 }),
+        "{err:?}"
     );
 }

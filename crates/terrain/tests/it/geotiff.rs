@@ -161,7 +161,7 @@ fn malformed_rasters_give_typed_errors() {
             ..
         }
     ));
-    // 16-bit integer samples are not heights in metres.
+    // 16-bit integer samples (SRTM-style DEMs) are heights in metres.
     let mut buf = Cursor::new(Vec::new());
     let mut enc = TiffEncoder::new(&mut buf).unwrap();
     let mut image = enc.new_image::<colortype::Gray16>(2, 2).unwrap();
@@ -174,9 +174,50 @@ fn malformed_rasters_give_typed_errors() {
         .write_tag(Tag::ModelTiepointTag, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0][..])
         .unwrap();
     image.write_data(&[1u16, 2, 3, 4]).unwrap();
+    let ints = geotiff::read(Cursor::new(buf.into_inner())).unwrap();
+    // Raster row 0 (1, 2) is the north row: grid row 1.
+    assert_eq!(ints.node_height(0, 1), Some(1.0));
+    assert_eq!(ints.node_height(1, 0), Some(4.0));
+    // RGB samples are not heights.
+    let mut buf = Cursor::new(Vec::new());
+    let mut enc = TiffEncoder::new(&mut buf).unwrap();
+    let mut image = enc.new_image::<colortype::RGB8>(2, 2).unwrap();
+    image
+        .encoder()
+        .write_tag(Tag::ModelPixelScaleTag, &[1.0, 1.0, 0.0][..])
+        .unwrap();
+    image
+        .encoder()
+        .write_tag(Tag::ModelTiepointTag, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0][..])
+        .unwrap();
+    image.write_data(&[1u8; 12]).unwrap();
     assert!(matches!(
         read(buf.into_inner()),
         GridIoError::UnsupportedSampleType { .. }
     ));
     assert!(matches!(read(b"not a tiff".to_vec()), GridIoError::Tiff(_)));
+}
+
+#[test]
+fn a_raster_larger_than_the_cell_limit_is_refused_before_decoding() {
+    use roughtraj_terrain::ReadLimits;
+    let ok = [1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0];
+    let bytes = raw_tiff(&ok, Some([1.0, 1.0, 0.0]), false, None);
+    let limits = ReadLimits {
+        max_cells: 5,
+        ..ReadLimits::default()
+    };
+    let err = geotiff::read_with(Cursor::new(bytes.clone()), &limits).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            GridIoError::TooManyCells {
+                cells: 6,
+                limit: 5,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    assert!(geotiff::read_with(Cursor::new(bytes), &ReadLimits::default()).is_ok());
 }

@@ -177,3 +177,24 @@ fn grid_paths_resolve_against_the_base_dir() {
         other => panic!("expected a Grid error, got {other:?}"),
     }
 }
+
+#[test]
+fn a_plane_a_quadrillion_metres_up_is_refused_with_a_short_number() {
+    let spec: TerrainSpec = toml::from_str("kind = \"plane\"\nheight = 1e15\n").unwrap();
+    let err = spec
+        .build(std::path::Path::new("."))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("height") && err.contains("1e15") && err.contains("datum"),
+        "{err}"
+    );
+    let spec: TerrainSpec = toml::from_str("kind = \"plane\"\nheight = 1e300\n").unwrap();
+    let err = spec
+        .build(std::path::Path::new("."))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("1e300") && err.len() < 300, "{err}");
+}
