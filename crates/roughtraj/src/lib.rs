@@ -51,7 +51,9 @@ use roughtraj_inverse::{Generator, GeneratorOptions, Goal, InverseError, Solutio
 use roughtraj_suspension::{Configuration, PlanarPose, SettleError, Settler};
 use roughtraj_terrain::{Terrain, TerrainBuildError};
 
-pub use scenario::{Preset, Scenario, ScenarioError, Start, VehicleSpec};
+pub use scenario::{
+    InvalidField, Preset, Scenario, ScenarioError, Start, VehicleSpec, line_column, toml_field_line,
+};
 pub use vehicle::{SharedSuspension, Vehicle};
 
 pub use roughtraj_actuator as actuator;

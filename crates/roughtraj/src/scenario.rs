@@ -2,11 +2,13 @@
 
 use std::path::{Path, PathBuf};
 
-use roughtraj_actuator::{BodyVelocity, Rocky7Actuation};
+use roughtraj_actuator::{BodyVelocity, Rocky7Actuation, SlipSpec};
 use roughtraj_forward::{SimOptions, StartState};
 use roughtraj_inverse::{GeneratorOptions, Goal};
 use roughtraj_suspension::{ContactModel, PlanarPose, SettleOptions};
-use roughtraj_terrain::TerrainSpec;
+use roughtraj_terrain::analytic::MAX_COORDINATE_M;
+use roughtraj_terrain::io::limits::read_to_string_bounded;
+use roughtraj_terrain::{Num, ReadLimits, TerrainSpec};
 
 use crate::{PlanError, Planner, Vehicle};
 
@@ -146,11 +148,11 @@ pub enum ScenarioError {
         source: std::io::Error,
     },
     /// The TOML is malformed or has a missing / unknown field.
-    #[error("{path}: {message}")]
+    #[error("{path}:{message}")]
     Toml {
         /// The file.
         path: PathBuf,
-        /// The parser's message (with line and column, and the field).
+        /// `line:column: ` and the parser's message (naming the field), cut to 500 characters.
         message: String,
     },
     /// The JSON is malformed or has a missing / unknown field.
@@ -165,6 +167,14 @@ pub enum ScenarioError {
         /// The parser's message.
         message: String,
     },
+    /// A value is out of its range (see [`Scenario::validate`]).
+    #[error("{path}: {source}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The field and why.
+        source: InvalidField,
+    },
     /// The file extension is neither .toml nor .json.
     #[error("{path}: unknown scenario format; use a .toml or .json file")]
     UnknownFormat {
@@ -173,7 +183,177 @@ pub enum ScenarioError {
     },
 }
 
+/// Largest `solver.max_iterations` / `solver.max_flat_iterations` accepted: a solve needing more
+/// Newton iterations than this is not converging (and each iteration's record is kept).
+pub const MAX_SOLVER_ITERATIONS: usize = 10_000;
+/// Largest |speed| accepted for `start.v`, `goal.v`, m/s.
+pub const MAX_SPEED_M_S: f64 = 100.0;
+/// Largest |yaw rate| accepted for `start.omega`, `goal.omega`, rad/s.
+pub const MAX_YAW_RATE_RAD_S: f64 = 100.0;
+/// Largest |yaw| accepted for `start.yaw`, `goal.yaw`, rad (a yaw is an angle, taken modulo
+/// 2π; beyond this its wrapped value has lost precision).
+pub const MAX_YAW_RAD: f64 = 1e6;
+/// Slope up to which a slip model must keep the slip fraction below 1, rad (30°): a model that
+/// stops the rover on gentler slopes is a typo (it would be clipped silently otherwise).
+pub const SLIP_CHECK_SLOPE_RAD: f64 = std::f64::consts::FRAC_PI_6;
+
+/// Largest delay line accepted (delay_s / min_dt_s samples), as the actuator crate's cap.
+pub const MAX_DELAY_SAMPLES: f64 = (1u32 << 24) as f64;
+
+/// A scenario value out of its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{field}` = {value} is invalid: it must be {requirement}")]
+pub struct InvalidField {
+    /// The field, e.g. `solver.max_flat_iterations`.
+    pub field: String,
+    /// The value as written (numbers with a sane precision).
+    pub value: String,
+    /// What it must satisfy.
+    pub requirement: String,
+}
+
+fn invalid(field: &str, value: impl std::fmt::Display, requirement: &str) -> InvalidField {
+    InvalidField {
+        field: field.to_string(),
+        value: value.to_string(),
+        requirement: requirement.to_string(),
+    }
+}
+
+fn check_range(field: &str, value: f64, max_abs: f64, unit: &str) -> Result<(), InvalidField> {
+    if value.is_finite() && value.abs() <= max_abs {
+        Ok(())
+    } else {
+        Err(invalid(
+            field,
+            Num(value),
+            &format!("finite with |value| <= {} {unit}", Num(max_abs)),
+        ))
+    }
+}
+
+/// Slip models: fractions in [0, 1) like a constant slip, and below 1 up to
+/// [`SLIP_CHECK_SLOPE_RAD`].
+fn check_slip(field: &str, slip: &SlipSpec) -> Result<(), InvalidField> {
+    let fraction = |f: &str, v: f64| {
+        if v.is_finite() && (0.0..1.0).contains(&v) {
+            Ok(())
+        } else {
+            Err(invalid(
+                f,
+                Num(v),
+                "a slip fraction in [0, 1) (1 would stop the wheel), like a constant slip",
+            ))
+        }
+    };
+    match slip {
+        SlipSpec::None | SlipSpec::Constant { .. } => Ok(()),
+        SlipSpec::Table { slip, .. } => {
+            for (i, v) in slip.iter().enumerate() {
+                fraction(&format!("{field}.slip[{i}]"), *v)?;
+            }
+            Ok(())
+        }
+        SlipSpec::Slope { k, n, c } => {
+            fraction(&format!("{field}.c"), *c)?;
+            if !(k.is_finite() && *k >= 0.0) {
+                return Err(invalid(&format!("{field}.k"), Num(*k), "finite and >= 0"));
+            }
+            if !(n.is_finite() && *n >= 0.0) {
+                return Err(invalid(&format!("{field}.n"), Num(*n), "finite and >= 0"));
+            }
+            let at = k * 1e-3 * SLIP_CHECK_SLOPE_RAD.to_degrees().powf(*n) + c;
+            if at.is_finite() && at < 1.0 {
+                Ok(())
+            } else {
+                Err(invalid(
+                    &format!("{field}.k"),
+                    Num(*k),
+                    &format!(
+                        "small enough that the slip k·1e-3·|slope_deg|^n + c stays below 1 up to a 30° slope (it is {} there: the rover would not move)",
+                        Num(at)
+                    ),
+                ))
+            }
+        }
+    }
+}
+
 impl Scenario {
+    /// Checks the values serde cannot: ranges of the start, goal, solver iteration counts and
+    /// slip models (the terrain and the other settings are checked when the planner is built).
+    ///
+    /// - `start.x`, `start.y`, `goal.x`, `goal.y`: finite, |·| ≤ 10⁷ m (f64 precision);
+    /// - `start.yaw`, `goal.yaw`: finite, |·| ≤ 10⁶ rad — a yaw is an angle: the planner aims at
+    ///   the heading start.yaw + goal.yaw modulo 2π, turning by the wrapped change in (−π, π];
+    /// - `start.v`, `goal.v`: |·| ≤ 100 m/s; `start.omega`, `goal.omega`: |·| ≤ 100 rad/s;
+    /// - `solver.max_iterations`, `solver.max_flat_iterations`: 1 ..= 10 000;
+    /// - `vehicle.actuation.slip`: fractions in [0, 1), below 1 up to a 30° slope.
+    pub fn validate(&self) -> Result<(), InvalidField> {
+        let (s, g) = (&self.start, &self.goal);
+        for (field, value, max, unit) in [
+            ("start.x", s.x, MAX_COORDINATE_M, "m"),
+            ("start.y", s.y, MAX_COORDINATE_M, "m"),
+            ("start.yaw", s.yaw, MAX_YAW_RAD, "rad"),
+            ("start.v", s.v, MAX_SPEED_M_S, "m/s"),
+            ("start.omega", s.omega, MAX_YAW_RATE_RAD_S, "rad/s"),
+            ("goal.x", g.x, MAX_COORDINATE_M, "m"),
+            ("goal.y", g.y, MAX_COORDINATE_M, "m"),
+            ("goal.yaw", g.yaw, MAX_YAW_RAD, "rad"),
+            ("goal.v", g.v, MAX_SPEED_M_S, "m/s"),
+            ("goal.omega", g.omega, MAX_YAW_RATE_RAD_S, "rad/s"),
+        ] {
+            check_range(field, value, max, unit)?;
+        }
+        for (field, value) in [
+            ("solver.max_iterations", self.solver.max_iterations),
+            (
+                "solver.max_flat_iterations",
+                self.solver.max_flat_iterations,
+            ),
+        ] {
+            if !(1..=MAX_SOLVER_ITERATIONS).contains(&value) {
+                return Err(invalid(
+                    field,
+                    value,
+                    "between 1 and 10000 (a solve that needs more is not converging)",
+                ));
+            }
+        }
+        if let Some(a) = &self.vehicle.actuation {
+            check_slip("vehicle.actuation.slip", &a.slip)?;
+            if a.delay_s.is_finite()
+                && a.delay_s >= 0.0
+                && a.min_dt_s.is_finite()
+                && a.min_dt_s > 0.0
+            {
+                let samples = a.delay_s / a.min_dt_s;
+                if samples > MAX_DELAY_SAMPLES {
+                    return Err(invalid(
+                        "vehicle.actuation.delay_s",
+                        Num(a.delay_s),
+                        &format!(
+                            "at most {} × vehicle.actuation.min_dt_s = {} s (a delay line holds delay_s / min_dt_s samples, here {}); shorten the delay or raise min_dt_s",
+                            Num(MAX_DELAY_SAMPLES),
+                            Num(MAX_DELAY_SAMPLES * a.min_dt_s),
+                            Num(samples.ceil())
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The goal with its yaw wrapped to (−π, π]: the heading change the planner aims at (see
+    /// [`Scenario::validate`]).
+    pub fn wrapped_goal(&self) -> Goal {
+        Goal {
+            yaw: roughtraj_forward::wrap_angle(self.goal.yaw),
+            ..self.goal
+        }
+    }
+
     /// The paper's §6.1 crater example (see the crate docs): a crater of radius 4.5 m centred
     /// 1.0 m ahead and 0.5 m left of the start, depth 1.5 m, rim height 0.4 m, rim width 1.0 m;
     /// Rocky 7 with ideal actuators; start at the origin at 1 m/s; goal (3.0, 5.0) m, yaw 1.0 rad,
@@ -209,9 +389,12 @@ impl Scenario {
 
     /// Parses TOML text (`origin` names the source in error messages).
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self, ScenarioError> {
-        toml::from_str(text).map_err(|e| ScenarioError::Toml {
-            path: origin.to_path_buf(),
-            message: e.to_string(),
+        toml::from_str(text).map_err(|e| {
+            let (line, column) = line_column(text, e.span().map_or(0, |s| s.start));
+            ScenarioError::Toml {
+                path: origin.to_path_buf(),
+                message: format!("{line}:{column}: {}", clip(e.message())),
+            }
         })
     }
 
@@ -221,17 +404,24 @@ impl Scenario {
             path: origin.to_path_buf(),
             line: e.line(),
             column: e.column(),
-            message: e.to_string(),
+            message: clip(&e.to_string()),
         })
     }
 
-    /// Reads a `.toml` or `.json` scenario file.
+    /// Reads a `.toml` or `.json` scenario file (within the default [`ReadLimits`]) and
+    /// [validates](Scenario::validate) it.
     pub fn from_path(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        match path
+        Self::from_path_with(path, &ReadLimits::default())
+    }
+
+    /// [`Scenario::from_path`] reading at most `limits.max_bytes`.
+    pub fn from_path_with(path: &Path, limits: &ReadLimits) -> Result<Self, ScenarioError> {
+        let text =
+            read_to_string_bounded(path, limits.max_bytes).map_err(|source| ScenarioError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        let scenario = match path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase)
@@ -242,7 +432,14 @@ impl Scenario {
             _ => Err(ScenarioError::UnknownFormat {
                 path: path.to_path_buf(),
             }),
-        }
+        }?;
+        scenario
+            .validate()
+            .map_err(|source| ScenarioError::Invalid {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        Ok(scenario)
     }
 
     /// The scenario as TOML text.
@@ -252,8 +449,65 @@ impl Scenario {
 
     /// Builds the planner (terrain files are resolved relative to `base_dir`).
     pub fn planner(&self, base_dir: &Path) -> Result<Planner, PlanError> {
-        let terrain = self.terrain.build(base_dir).map_err(PlanError::Terrain)?;
+        self.planner_with(base_dir, &ReadLimits::default())
+    }
+
+    /// [`Scenario::planner`] reading grid files within `limits`.
+    pub fn planner_with(&self, base_dir: &Path, limits: &ReadLimits) -> Result<Planner, PlanError> {
+        let terrain = self
+            .terrain
+            .build_with(base_dir, limits)
+            .map_err(PlanError::Terrain)?;
         let vehicle = self.vehicle.build()?;
         Planner::new(terrain, vehicle, self.solver.clone())
     }
+}
+
+/// 1-based (line, column) of byte `offset` in `text` (columns count characters).
+pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = text.get(..offset).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before.get(line_start..).map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// A parser message cut to 500 characters (a huge one-line input must not be echoed whole).
+fn clip(message: &str) -> String {
+    const MAX: usize = 500;
+    if message.chars().count() <= MAX {
+        message.to_string()
+    } else {
+        let cut: String = message.chars().take(MAX).collect();
+        format!("{cut}… (message cut)")
+    }
+}
+
+/// The 1-based line of `field` inside the table at `at` (e.g. `terrain.terms[1].terrain`) of a
+/// TOML document, when it is written there: how a value found invalid after parsing is located.
+pub fn toml_field_line(text: &str, at: &str, field: &str) -> Option<usize> {
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(text).ok()?;
+    let mut table: &DeTable<'_> = root.get_ref();
+    for segment in at.split('.') {
+        let (name, indices) = match segment.find('[') {
+            Some(i) => (&segment[..i], &segment[i..]),
+            None => (segment, ""),
+        };
+        let mut value: &DeValue<'_> = table.get(name)?.get_ref();
+        for index in indices.split(']').filter(|s| !s.is_empty()) {
+            let k: usize = index.trim_start_matches('[').parse().ok()?;
+            match value {
+                DeValue::Array(items) => value = items.get(k)?.get_ref(),
+                _ => return None,
+            }
+        }
+        match value {
+            DeValue::Table(t) => table = t,
+            _ => return None,
+        }
+    }
+    let (key, _) = table.get_key_value(field)?;
+    Some(line_column(text, key.span().start).0)
 }
