@@ -8,8 +8,9 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 pub const EXIT_CODES: &str = "\
 Exit codes:
   0  success
-  1  bad input: unreadable or malformed file, missing/unknown field, invalid value,
+  1  bad input: unreadable, malformed or too large file, missing/unknown field, invalid value,
      start/goal/pose off the map, trajectory leaving the map, cannot write an output
+     (standard output included), an output that would overwrite an input
   2  usage error (unknown option, missing argument), from the argument parser
   3  the plan did not converge (the best iterate's error is printed; outputs hold it)
   4  settle: some poses could not be settled (the output is complete; see its `error` column)";
@@ -26,6 +27,28 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// Largest input file read, MiB (scenario, terrain, grid, poses files): a bigger file, or a
+    /// pipe or device that goes on longer, is refused.
+    #[arg(long, global = true, value_name = "MiB", default_value_t = 256)]
+    pub max_input_mb: u64,
+    /// Largest grid accepted, nodes (ncols·nrows), checked from the header before decoding.
+    #[arg(
+        long,
+        global = true,
+        value_name = "NODES",
+        default_value_t = 50_000_000
+    )]
+    pub max_grid_cells: usize,
+}
+
+impl Cli {
+    /// The read limits these options set.
+    pub fn read_limits(&self) -> roughtraj::terrain::ReadLimits {
+        roughtraj::terrain::ReadLimits {
+            max_bytes: self.max_input_mb.saturating_mul(1 << 20),
+            max_cells: self.max_grid_cells,
+        }
+    }
 }
 
 /// The subcommands.
@@ -40,6 +63,46 @@ pub enum Command {
     /// Run the paper's crater example with built-in defaults and write its files and plot.
     #[command(after_help = DEMO_HELP)]
     Demo(DemoArgs),
+    /// Inspect a terrain file: its size, cell, bounds and heights, or its heights at points.
+    #[command(subcommand)]
+    Terrain(TerrainCommand),
+}
+
+/// `roughtraj terrain …`: check that a terrain file loads the way it was meant.
+#[derive(Debug, Subcommand)]
+pub enum TerrainCommand {
+    /// Size, cell, bounds, no-data count and height range of a grid (or a spec's bounds).
+    Info(TerrainInfoArgs),
+    /// Heights and gradients at points: CSV columns x,y,z,dz_dx,dz_dy,error.
+    Sample(TerrainSampleArgs),
+}
+
+/// Arguments of `roughtraj terrain info`.
+#[derive(Debug, Args)]
+pub struct TerrainInfoArgs {
+    /// The terrain: a grid (.asc, .tif, .tiff) or a TerrainSpec file (.toml, .json).
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+    /// Interpolation of a grid (for spec files holding grids).
+    #[arg(long, value_enum, default_value_t = InterpolationArg::Bicubic)]
+    pub interpolation: InterpolationArg,
+}
+
+/// Arguments of `roughtraj terrain sample`.
+#[derive(Debug, Args)]
+pub struct TerrainSampleArgs {
+    /// The terrain: a grid (.asc, .tif, .tiff) or a TerrainSpec file (.toml, .json).
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+    /// The points: CSV with columns x,y (m; other columns ignored).
+    #[arg(long, value_name = "P.csv")]
+    pub points: PathBuf,
+    /// Interpolation of a grid.
+    #[arg(long, value_enum, default_value_t = InterpolationArg::Bicubic)]
+    pub interpolation: InterpolationArg,
+    /// Output CSV (default: standard output).
+    #[arg(long, value_name = "OUT.csv")]
+    pub out: Option<PathBuf>,
 }
 
 const PLAN_HELP: &str = "\

@@ -32,7 +32,10 @@ pub fn run_demo(name: DemoName, out_dir: &Path) -> Result<(PlanRun, Vec<PathBuf>
         "# The paper's crater example (Howard & Kelly §6.1), written by `roughtraj demo`.\n\
          # Reproduce with: roughtraj plan crater.toml --out traj.csv --plot traj.svg\n\n{text}"
     );
-    std::fs::write(&scenario_path, text).map_err(|e| CliError::output(&scenario_path, e))?;
+    let mut pending = crate::output::PendingFile::create(&scenario_path)?;
+    std::io::Write::write_all(pending.file(), text.as_bytes())
+        .map_err(|e| CliError::output(&scenario_path, e))?;
+    pending.commit()?;
     let run = plan::solve(scenario, &scenario_path, out_dir)?;
     let report = run.report();
     let mut written = vec![scenario_path];
@@ -46,7 +49,10 @@ pub fn run_demo(name: DemoName, out_dir: &Path) -> Result<(PlanRun, Vec<PathBuf>
     written.push(p);
     let p = out_dir.join("report.json");
     let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::output(&p, e))?;
-    std::fs::write(&p, json).map_err(|e| CliError::output(&p, e))?;
+    let mut pending = crate::output::PendingFile::create(&p)?;
+    std::io::Write::write_all(pending.file(), json.as_bytes())
+        .map_err(|e| CliError::output(&p, e))?;
+    pending.commit()?;
     written.push(p);
     let figure = run.figure();
     for name in ["crater.svg", "crater.png"] {
@@ -60,15 +66,16 @@ pub fn run_demo(name: DemoName, out_dir: &Path) -> Result<(PlanRun, Vec<PathBuf>
 /// Runs `roughtraj demo`.
 pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     let (run, written) = run_demo(args.name, &args.out_dir)?;
-    println!(
+    let mut text = String::from(
         "The paper's crater (Howard & Kelly §6.1): Rocky 7 from inside a crater to a goal just over its lip,\n\
-         relative goal x 3.0 m, y 5.0 m, yaw 1.0 rad, v0 = v_f = 1 m/s.\n"
+         relative goal x 3.0 m, y 5.0 m, yaw 1.0 rad, v0 = v_f = 1 m/s.\n\n",
     );
-    print!("{}", run.report().summary());
-    println!("\nwrote:");
+    text.push_str(&run.report().summary());
+    text.push_str("\nwrote:\n");
     for p in &written {
-        println!("  {}", p.display());
+        text.push_str(&format!("  {}\n", p.display()));
     }
+    crate::output::print(&text)?;
     match &run.failure {
         None => Ok(()),
         Some(message) => Err(CliError::NotConverged {

@@ -92,6 +92,20 @@ pub enum CliError {
         /// The OS or encoder's message.
         message: String,
     },
+    /// An output would overwrite one of the command's input files.
+    #[error("refusing to write {output}: it is the input file {input}; choose another output name")]
+    OutputIsInput {
+        /// The output asked for.
+        output: PathBuf,
+        /// The input it would overwrite.
+        input: PathBuf,
+    },
+    /// Two outputs name the same file.
+    #[error("{path} is given as two outputs; give each output its own file")]
+    DuplicateOutput {
+        /// The file.
+        path: PathBuf,
+    },
     /// A file name has an extension the command cannot handle.
     #[error("{path}: unsupported file type; use {expected}")]
     UnknownFormat {

@@ -23,6 +23,13 @@
 //!
 //! `roughtraj demo` runs the paper's crater example and draws the figure (docs/demo.png).
 //!
+//! `roughtraj terrain info FILE` and `roughtraj terrain sample FILE --points P.csv` show how a
+//! terrain file loads: size, cell, bounds, no-data count, height range; heights and gradients
+//! at points.
+//!
+//! Outputs are written to a temporary file and renamed into place when complete, never over an
+//! input; inputs are read within `--max-input-mb` and `--max-grid-cells` (docs/reliability.md).
+//!
 //! Conventions: SI units; world x, y horizontal, z up; body x forward, y left, z up;
 //! R = Rz(ψ)·Ry(θ)·Rx(φ); +pitch = nose down; +roll = left side up; angles in (−π, π].
 //! Exit codes: 0 ok, 1 bad input, 2 usage, 3 did not converge, 4 some poses not settled.
@@ -59,19 +66,26 @@
 pub mod cli;
 pub mod demo;
 pub mod error;
+#[doc(hidden)]
+pub mod fuzzing;
+pub mod output;
 pub mod plan;
 pub mod plot;
 pub mod settle;
 pub mod table;
+pub mod terrain_cmd;
 
 pub use cli::{Cli, Command};
 pub use error::CliError;
 
 /// Runs a parsed command line.
 pub fn run(cli: &Cli) -> Result<(), CliError> {
+    let limits = cli.read_limits();
     match &cli.command {
-        Command::Plan(args) => plan::run(args),
-        Command::Settle(args) => settle::run(args),
+        Command::Plan(args) => plan::run(args, &limits),
+        Command::Settle(args) => settle::run(args, &limits),
         Command::Demo(args) => demo::run(args),
+        Command::Terrain(cli::TerrainCommand::Info(args)) => terrain_cmd::info(args, &limits),
+        Command::Terrain(cli::TerrainCommand::Sample(args)) => terrain_cmd::sample(args, &limits),
     }
 }

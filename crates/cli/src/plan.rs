@@ -13,11 +13,13 @@ use roughtraj::inverse::{
     Tolerances,
 };
 use roughtraj::suspension::{PlanarPose, SettleError};
-use roughtraj::terrain::{Domain, Plane, Terrain};
+use roughtraj::terrain::io::limits::read_to_string_bounded;
+use roughtraj::terrain::{Domain, Plane, ReadLimits, Terrain, TerrainBuildError, TerrainSpec};
 use roughtraj::{PlanError, Scenario, Vehicle};
 
 use crate::CliError;
 use crate::cli::PlanArgs;
+use crate::output::{self, Inputs, PendingFile};
 use crate::plot::{self, Figure};
 use crate::table::{self, JsonSamples};
 
@@ -129,16 +131,31 @@ fn terrain_name(scenario: &Scenario) -> &'static str {
 /// as a run with `failure` set (so its best iterate can still be written); other failures are
 /// errors.
 pub fn solve(scenario: Scenario, source: &Path, base_dir: &Path) -> Result<PlanRun, CliError> {
+    solve_with(scenario, source, base_dir, &ReadLimits::default())
+}
+
+/// [`solve`], reading grid files within `limits`.
+///
+/// The goal's yaw is an angle: it is wrapped to (−π, π] first (the run's scenario holds the
+/// wrapped value), so a goal yaw of 1 + 2π plans exactly like 1.
+pub fn solve_with(
+    mut scenario: Scenario,
+    source: &Path,
+    base_dir: &Path,
+    limits: &ReadLimits,
+) -> Result<PlanRun, CliError> {
     let invalid = |message: String| CliError::InvalidScenario {
         path: source.to_path_buf(),
         message,
     };
+    scenario.validate().map_err(|e| invalid(e.to_string()))?;
+    scenario.goal = scenario.wrapped_goal();
     if let Err(e) = scenario.vehicle.simulation.validate() {
         return Err(invalid(format!("vehicle.simulation: {e}")));
     }
-    let mut planner = scenario.planner(base_dir).map_err(|e| {
+    let mut planner = scenario.planner_with(base_dir, limits).map_err(|e| {
         invalid(match e {
-            PlanError::Terrain(e) => e.to_string(),
+            PlanError::Terrain(e) => locate_terrain_error(source, limits, &e),
             PlanError::Actuation(e) => format!("vehicle.actuation: {e}"),
             PlanError::Inverse(InverseError::InvalidOption { field, reason }) => {
                 format!("solver.{field}: {reason}")
@@ -190,6 +207,44 @@ pub fn solve(scenario: Scenario, source: &Path, base_dir: &Path) -> Result<PlanR
             });
         }
     };
+    let mut solution = solution;
+    let mut failure = failure;
+    if failure.is_some()
+        && solution
+            .trajectory
+            .samples
+            .iter()
+            .any(|s| s.configuration.is_none())
+    {
+        // The best iterate is a flat-model trajectory (the flat solve failed): drive its controls
+        // on the real terrain, so the written trajectory is settled like any other.
+        let vehicle = planner.vehicle();
+        let driven = Simulator::new(
+            vehicle.settler(),
+            vehicle.actuation.clone(),
+            vehicle.simulation,
+        )
+        .map_err(|e| e.to_string())
+        .and_then(|mut sim| {
+            sim.simulate_trajectory(
+                planner.terrain().as_ref(),
+                &scenario.start.state(),
+                &solution.stage.controls,
+                None,
+            )
+            .map_err(|e| e.to_string())
+        });
+        let note = match driven {
+            Ok(t) => {
+                solution.trajectory = t;
+                "; the trajectory written is its best controls driven on the terrain".to_string()
+            }
+            Err(e) => format!(
+                "; its best controls cannot be driven on the terrain ({e}), so the trajectory written is the flat-ground motion: z, roll, pitch 0 and the joint and contact columns empty"
+            ),
+        };
+        failure = failure.map(|f| f + &note);
+    }
     Ok(PlanRun {
         source: source.to_path_buf(),
         terrain: planner.terrain().clone(),
@@ -199,6 +254,19 @@ pub fn solve(scenario: Scenario, source: &Path, base_dir: &Path) -> Result<PlanR
         failure,
         elapsed,
     })
+}
+
+/// The terrain error's message, prefixed with the line of the offending value when the scenario
+/// is a TOML file that writes it (the error is found after parsing, when spans are gone).
+fn locate_terrain_error(source: &Path, limits: &ReadLimits, e: &TerrainBuildError) -> String {
+    if let TerrainBuildError::InvalidParameter { at, source: p } = e
+        && extension(source).as_deref() == Some("toml")
+        && let Ok(text) = read_to_string_bounded(source, limits.max_bytes)
+        && let Some(line) = roughtraj::toml_field_line(&text, at, p.field)
+    {
+        return format!("line {line}: {e}");
+    }
+    e.to_string()
 }
 
 /// Err(message) when the rover cannot stand at `pose` because the pose or a wheel is off the
@@ -227,17 +295,7 @@ fn check_on_map(planner: &mut roughtraj::Planner, pose: PlanarPose) -> Result<()
 
 /// `x ∈ [a, b] m, y ∈ [c, d] m` or `the whole plane`.
 pub fn describe_domain(domain: &Domain) -> String {
-    match domain {
-        Domain::Unbounded => "the whole plane".to_string(),
-        Domain::Rect {
-            x_min,
-            x_max,
-            y_min,
-            y_max,
-        } => {
-            format!("x ∈ [{x_min}, {x_max}] m, y ∈ [{y_min}, {y_max}] m")
-        }
-    }
+    domain.to_string()
 }
 
 /// Terminal error per component, with its tolerance and whether it is constrained.
@@ -494,14 +552,23 @@ struct TrajectoryJson<'a> {
     samples: JsonSamples<'a>,
 }
 
-/// Writes the trajectory of `run` to `path` (`.csv` or `.json`).
+/// Writes the trajectory of `run` to `path` (`.csv` or `.json`), atomically.
 pub fn write_trajectory(
     trajectory: &Trajectory,
     report: &PlanReport,
     path: &Path,
 ) -> Result<(), CliError> {
+    prepare_trajectory(trajectory, report, path)?.commit()
+}
+
+/// Writes the trajectory into a temporary file for `path`, to be committed by the caller.
+pub fn prepare_trajectory(
+    trajectory: &Trajectory,
+    report: &PlanReport,
+    path: &Path,
+) -> Result<PendingFile, CliError> {
     match extension(path).as_deref() {
-        Some("csv") => table::write_csv_file(trajectory, path),
+        Some("csv") => table::prepare_csv_file(trajectory, path),
         Some("json") => {
             let doc = TrajectoryJson {
                 report,
@@ -511,15 +578,31 @@ pub fn write_trajectory(
                 ),
                 samples: JsonSamples(trajectory),
             };
-            let file = std::fs::File::create(path).map_err(|e| CliError::output(path, e))?;
-            let mut w = std::io::BufWriter::new(file);
+            let mut pending = PendingFile::create(path)?;
+            let mut w = std::io::BufWriter::new(pending.file());
             serde_json::to_writer_pretty(&mut w, &doc).map_err(|e| CliError::output(path, e))?;
-            std::io::Write::flush(&mut w).map_err(|e| CliError::output(path, e))
+            std::io::Write::flush(&mut w).map_err(|e| CliError::output(path, e))?;
+            drop(w);
+            Ok(pending)
         }
         _ => Err(CliError::UnknownFormat {
             path: path.to_path_buf(),
             expected: ".csv or .json",
         }),
+    }
+}
+
+/// The grid files a terrain spec reads (resolved against `base_dir`).
+pub fn grid_files(spec: &TerrainSpec, base_dir: &Path, out: &mut Vec<PathBuf>) {
+    match spec {
+        TerrainSpec::Grid { path, .. } => out.push(base_dir.join(path)),
+        TerrainSpec::Sum { terms } => {
+            for t in terms {
+                grid_files(t, base_dir, out);
+            }
+        }
+        TerrainSpec::Transformed { terrain, .. } => grid_files(terrain, base_dir, out),
+        _ => {}
     }
 }
 
@@ -531,7 +614,11 @@ pub fn extension(path: &Path) -> Option<String> {
 }
 
 /// Runs `roughtraj plan`.
-pub fn run(args: &PlanArgs) -> Result<(), CliError> {
+///
+/// Outputs are checked before the solve (names, not an input, distinct), written to temporary
+/// files after it, and renamed into place only when all of them are complete: a failing
+/// `--plot` leaves an existing `--out` untouched.
+pub fn run(args: &PlanArgs, limits: &ReadLimits) -> Result<(), CliError> {
     // Check output names before the solve, so a typo does not cost a solve.
     if let Some(out) = &args.out
         && !matches!(extension(out).as_deref(), Some("csv" | "json"))
@@ -544,22 +631,37 @@ pub fn run(args: &PlanArgs) -> Result<(), CliError> {
     if let Some(p) = &args.plot {
         plot::check_extension(p)?;
     }
-    let scenario = Scenario::from_path(&args.scenario)?;
-    let base = args.scenario.parent().unwrap_or(Path::new("."));
-    let run = solve(scenario, &args.scenario, base)?;
-    let report = run.report();
-    if args.json {
-        let text = serde_json::to_string_pretty(&report)
-            .map_err(|e| CliError::output(Path::new("<stdout>"), e))?;
-        println!("{text}");
-    } else {
-        print!("{}", report.summary());
+    if let (Some(out), Some(p)) = (&args.out, &args.plot) {
+        output::check_distinct(out, p)?;
     }
+    let scenario = Scenario::from_path_with(&args.scenario, limits)?;
+    let base = args.scenario.parent().unwrap_or(Path::new("."));
+    let mut inputs = Inputs::default();
+    inputs.add(&args.scenario);
+    let mut grids = Vec::new();
+    grid_files(&scenario.terrain, base, &mut grids);
+    for g in &grids {
+        inputs.add(g);
+    }
+    for out in args.out.iter().chain(&args.plot) {
+        inputs.check_output(out)?;
+    }
+    let run = solve_with(scenario, &args.scenario, base, limits)?;
+    let report = run.report();
+    let mut pending = Vec::new();
     if let Some(out) = &args.out {
-        write_trajectory(&run.solution.trajectory, &report, out)?;
+        pending.push(prepare_trajectory(&run.solution.trajectory, &report, out)?);
     }
     if let Some(p) = &args.plot {
-        plot::draw(&run.figure(), p)?;
+        pending.push(plot::prepare(&run.figure(), p)?);
+    }
+    output::commit_all(pending)?;
+    if args.json {
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| CliError::output(Path::new(output::STDOUT), e))?;
+        output::print(&format!("{text}\n"))?;
+    } else {
+        output::print(&report.summary())?;
     }
     match &run.failure {
         None => Ok(()),

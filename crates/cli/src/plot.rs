@@ -11,6 +11,7 @@ use roughtraj::suspension::PlanarPose;
 use roughtraj::terrain::{Domain, Terrain};
 
 use crate::CliError;
+use crate::output::PendingFile;
 use crate::plan::extension;
 
 /// Size of the figure, px.
@@ -56,20 +57,28 @@ pub fn check_extension(path: &Path) -> Result<(), CliError> {
     }
 }
 
-/// Draws `figure` into `path` (`.svg` or `.png`).
+/// Draws `figure` into `path` (`.svg` or `.png`), atomically (see [`PendingFile`]).
 pub fn draw(figure: &Figure<'_>, path: &Path) -> Result<(), CliError> {
+    prepare(figure, path)?.commit()
+}
+
+/// Draws `figure` into a temporary file for `path`, to be committed by the caller.
+pub fn prepare(figure: &Figure<'_>, path: &Path) -> Result<PendingFile, CliError> {
     check_extension(path)?;
     register_font().map_err(|e| CliError::output(path, e))?;
+    let pending = PendingFile::create(path)?;
+    let temp = pending.temp_path();
     let fail = |e: String| CliError::output(path, format!("{e} (.svg output is the fallback)"));
     if extension(path).as_deref() == Some("svg") {
-        let root = SVGBackend::new(path, SIZE).into_drawing_area();
+        let root = SVGBackend::new(temp, SIZE).into_drawing_area();
         draw_on(&root, figure).map_err(|e| CliError::output(path, e))?;
-        root.present().map_err(|e| CliError::output(path, e))
+        root.present().map_err(|e| CliError::output(path, e))?;
     } else {
-        let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+        let root = BitMapBackend::new(temp, SIZE).into_drawing_area();
         draw_on(&root, figure).map_err(|e| fail(e.to_string()))?;
-        root.present().map_err(|e| CliError::output(path, e))
+        root.present().map_err(|e| CliError::output(path, e))?;
     }
+    Ok(pending)
 }
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;

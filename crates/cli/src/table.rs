@@ -7,6 +7,7 @@ use roughtraj::forward::{Trajectory, VehicleState};
 use serde::ser::{SerializeMap, SerializeSeq};
 
 use crate::CliError;
+use crate::output::PendingFile;
 
 /// The state columns every trajectory table starts with (SI units; angles in rad, world frame).
 pub const STATE_COLUMNS: [&str; 11] = [
@@ -94,10 +95,17 @@ pub fn write_csv<W: Write>(trajectory: &Trajectory, writer: W) -> Result<(), csv
     Ok(())
 }
 
-/// Writes `trajectory` as a CSV file.
+/// Writes `trajectory` as a CSV file (atomically: see [`PendingFile`]).
 pub fn write_csv_file(trajectory: &Trajectory, path: &Path) -> Result<(), CliError> {
-    let file = std::fs::File::create(path).map_err(|e| CliError::output(path, e))?;
-    write_csv(trajectory, std::io::BufWriter::new(file)).map_err(|e| CliError::output(path, e))
+    prepare_csv_file(trajectory, path)?.commit()
+}
+
+/// Writes `trajectory` as CSV into a temporary file for `path`, to be committed by the caller.
+pub fn prepare_csv_file(trajectory: &Trajectory, path: &Path) -> Result<PendingFile, CliError> {
+    let mut pending = PendingFile::create(path)?;
+    write_csv(trajectory, std::io::BufWriter::new(pending.file()))
+        .map_err(|e| CliError::output(path, e))?;
+    Ok(pending)
 }
 
 /// The samples of a trajectory as a JSON array of objects keyed by the CSV's column names, in

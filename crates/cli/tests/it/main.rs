@@ -5,5 +5,7 @@
 mod common;
 mod demo;
 mod errors;
+mod fuzz_corpus;
 mod plan;
+mod reliability;
 mod settle;
