@@ -13,6 +13,10 @@ Tasks:
   test                 fmt check, clippy -D warnings (all targets), all tests, docs with -D warnings
   bench [FILTER]       run the criterion benchmarks (release), optionally filtered
   experiment [--quick] run the paper's experiments and write docs/results.md (release)
+  fuzz [--seconds N] [TARGET...]
+                       run the cargo-fuzz targets in fuzz/ for N seconds each (default 60):
+                       needs the nightly toolchain and `cargo install cargo-fuzz`; prints the
+                       executions per target; crashes land in fuzz/artifacts/<target>/
   help                 this text
 ";
 
@@ -24,6 +28,7 @@ fn main() -> ExitCode {
         "test" => test(),
         "bench" => bench(rest),
         "experiment" => experiment(rest),
+        "fuzz" => fuzz(rest),
         "help" | "--help" | "-h" => {
             print!("{HELP}");
             Ok(())
@@ -103,4 +108,96 @@ fn experiment(rest: &[String]) -> Result<(), String> {
     ];
     args.extend(rest.iter().map(String::as_str));
     cargo("experiment", &args, &[])
+}
+
+/// The fuzz targets: the file stems of fuzz/fuzz_targets/*.rs.
+fn fuzz_targets(root: &std::path::Path) -> Result<Vec<String>, String> {
+    let dir = root.join("fuzz").join("fuzz_targets");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .map_err(|e| format!("cannot list {}: {e}", dir.display()))?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let p = e.path();
+            (p.extension()? == "rs").then(|| p.file_stem()?.to_str().map(str::to_string))?
+        })
+        .collect();
+    names.sort();
+    Ok(names)
+}
+
+fn fuzz(rest: &[String]) -> Result<(), String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .ok_or("xtask has no parent directory")?
+        .to_path_buf();
+    let mut seconds: u64 = 60;
+    let mut chosen = Vec::new();
+    let mut args = rest.iter();
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--seconds" => {
+                seconds = args
+                    .next()
+                    .and_then(|s| s.parse().ok())
+                    .ok_or("--seconds needs a whole number of seconds")?;
+            }
+            other => chosen.push(other.to_string()),
+        }
+    }
+    let all = fuzz_targets(&root)?;
+    if let Some(bad) = chosen.iter().find(|c| !all.contains(c)) {
+        return Err(format!(
+            "unknown fuzz target `{bad}`; targets: {}",
+            all.join(", ")
+        ));
+    }
+    let targets = if chosen.is_empty() { all } else { chosen };
+    let mut summary = Vec::new();
+    for t in &targets {
+        // New inputs go to a scratch directory; the committed corpus is only read.
+        let scratch = std::env::temp_dir().join(format!("roughtraj-fuzz-{t}"));
+        std::fs::create_dir_all(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;
+        let corpus = root.join("fuzz").join("corpus").join(t);
+        eprintln!("xtask [fuzz]: {t} for {seconds} s");
+        let started = Instant::now();
+        let out = Command::new("cargo")
+            .current_dir(&root)
+            .env_remove("RUSTUP_TOOLCHAIN")
+            .args(["+nightly", "fuzz", "run", "--fuzz-dir", "fuzz", t])
+            .arg(&scratch)
+            .arg(&corpus)
+            .args([
+                "--",
+                &format!("-max_total_time={seconds}"),
+                "-timeout=20",
+                "-rss_limit_mb=2048",
+                "-max_len=65536",
+            ])
+            .output()
+            .map_err(|e| format!("could not start `cargo +nightly fuzz`: {e} (install it with `cargo install cargo-fuzz`)"))?;
+        let log = String::from_utf8_lossy(&out.stderr);
+        let runs = log
+            .lines()
+            .rev()
+            .find_map(|l| l.strip_prefix("Done ").and_then(|r| r.split(' ').next()))
+            .unwrap_or("?")
+            .to_string();
+        let elapsed = started.elapsed().as_secs_f64();
+        if !out.status.success() {
+            let tail: Vec<&str> = log.lines().rev().take(40).collect();
+            for l in tail.iter().rev() {
+                eprintln!("{l}");
+            }
+            return Err(format!(
+                "fuzz target `{t}` failed ({}); the crashing input is in fuzz/artifacts/{t}/: copy it to fuzz/regressions/{t}/ and fix",
+                out.status
+            ));
+        }
+        summary.push(format!("  {t:<14} {runs:>10} executions in {elapsed:.0} s"));
+    }
+    eprintln!("xtask [fuzz]: all targets ran clean:");
+    for line in summary {
+        eprintln!("{line}");
+    }
+    Ok(())
 }

@@ -1,0 +1,6 @@
+//! Fuzz target `settle_plan`: see `roughtraj_cli::fuzzing`.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    roughtraj_cli::fuzzing::run("settle_plan", data);
+});
