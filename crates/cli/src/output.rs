@@ -1,6 +1,6 @@
 //! Safe outputs: every file is written to a temporary file in its own directory and renamed over
 //! the destination only once complete ([`PendingFile`]), no output may overwrite an input
-//! ([`Inputs::check_output`]), and writes to stdout / stderr never panic ([`print`], [`warn`]).
+//! ([`Inputs::check_output`]), and writes to stdout / stderr never panic ([`print()`], [`warn`]).
 
 use std::fs::File;
 use std::io::Write;
