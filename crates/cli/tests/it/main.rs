@@ -5,6 +5,8 @@
 mod common;
 mod demo;
 mod errors;
+mod fuzz_corpus;
 mod plan;
+mod reliability;
 mod settle;
 mod view;
