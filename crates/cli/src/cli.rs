@@ -40,6 +40,10 @@ pub enum Command {
     /// Run the paper's crater example with built-in defaults and write its files and plot.
     #[command(after_help = DEMO_HELP)]
     Demo(DemoArgs),
+    /// Motion primitives for state-lattice planners: Nav2 JSON, SBPL .mprim, CSV, JSON; on
+    /// flat ground or solved with the 3D model from start cells on a terrain.
+    #[command(after_help = crate::lattice::HELP)]
+    Lattice(crate::lattice::LatticeArgs),
 }
 
 const PLAN_HELP: &str = "\

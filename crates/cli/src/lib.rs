@@ -59,6 +59,7 @@
 pub mod cli;
 pub mod demo;
 pub mod error;
+pub mod lattice;
 pub mod plan;
 pub mod plot;
 pub mod settle;
@@ -73,5 +74,6 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
         Command::Plan(args) => plan::run(args),
         Command::Settle(args) => settle::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Lattice(args) => lattice::run(args),
     }
 }

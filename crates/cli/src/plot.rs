@@ -74,14 +74,14 @@ pub fn draw(figure: &Figure<'_>, path: &Path) -> Result<(), CliError> {
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 /// DejaVu Sans (Bitstream Vera licence, see assets/DejaVuSans-LICENSE.txt), embedded so that
 /// drawing text needs no system font library: plotters renders it with ab_glyph.
 static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// Registers the embedded font under [`FONT`] once per process.
-fn register_font() -> Result<(), String> {
+pub(crate) fn register_font() -> Result<(), String> {
     static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, plotters::style::FontStyle::Normal, FONT_BYTES).is_ok()
@@ -173,7 +173,7 @@ fn range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
 }
 
 /// Linear colour ramp for heights (0 = lowest, 1 = highest): slate blue → sand → near white.
-fn ramp(u: f64) -> RGBColor {
+pub(crate) fn ramp(u: f64) -> RGBColor {
     const STOPS: [(f64, [f64; 3]); 4] = [
         (0.0, [122.0, 146.0, 184.0]),
         (0.4, [190.0, 204.0, 200.0]),

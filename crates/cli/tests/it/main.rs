@@ -5,5 +5,6 @@
 mod common;
 mod demo;
 mod errors;
+mod lattice;
 mod plan;
 mod settle;
