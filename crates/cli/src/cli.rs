@@ -69,6 +69,10 @@ pub enum Command {
     /// Inspect a terrain file: its size, cell, bounds and heights, or its heights at points.
     #[command(subcommand)]
     Terrain(TerrainCommand),
+    /// Motion primitives for state-lattice planners: Nav2 JSON, SBPL .mprim, CSV, JSON; on
+    /// flat ground or solved with the 3D model from start cells on a terrain.
+    #[command(after_help = crate::lattice::HELP)]
+    Lattice(crate::lattice::LatticeArgs),
 }
 
 const VIEW_HELP: &str = "\

@@ -69,6 +69,7 @@ pub mod error;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod output;
+pub mod lattice;
 pub mod plan;
 pub mod plot;
 pub mod settle;
@@ -89,5 +90,6 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
         Command::View(args) => view::run(args),
         Command::Terrain(cli::TerrainCommand::Info(args)) => terrain_cmd::info(args, &limits),
         Command::Terrain(cli::TerrainCommand::Sample(args)) => terrain_cmd::sample(args, &limits),
+        Command::Lattice(args) => lattice::run(args),
     }
 }

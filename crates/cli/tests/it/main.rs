@@ -6,6 +6,7 @@ mod common;
 mod demo;
 mod errors;
 mod fuzz_corpus;
+mod lattice;
 mod plan;
 mod reliability;
 mod settle;
