@@ -50,6 +50,33 @@ pub(crate) struct Contact {
     pub residual: f64,
     /// Rim angle of the contact point, rad (0 for the vertical model).
     pub angle: f64,
+    /// World (x, y) where `sample` was taken, m: the tangent plane `sample` describes touches
+    /// the terrain there (the contact point itself may lie a little away from it, see [`disc`]).
+    pub sampled_xy: (f64, f64),
+}
+
+/// The terrain's tangent plane at a point where it was sampled: what a contact search may use
+/// instead of sampling again when its point moved at most the contact tolerance from there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct TangentPlane {
+    /// World (x, y) of the sample, m.
+    pub xy: (f64, f64),
+    /// The terrain sample there.
+    pub sample: TerrainSample,
+}
+
+impl TangentPlane {
+    /// Whether the world point `p` lies within `tolerance_m` (horizontally) of the sample.
+    fn covers(&self, p: &Vector3<f64>, tolerance_m: f64) -> bool {
+        let (dx, dy) = (p.x - self.xy.0, p.y - self.xy.1);
+        dx * dx + dy * dy <= tolerance_m * tolerance_m
+    }
+
+    /// Vertical clearance of `p` above the plane, m.
+    fn clearance(&self, p: &Vector3<f64>) -> f64 {
+        let s = &self.sample;
+        p.z - (s.height + s.dz_dx * (p.x - self.xy.0) + s.dz_dy * (p.y - self.xy.1))
+    }
 }
 
 /// Samples the terrain and rejects non-finite answers.
@@ -77,19 +104,34 @@ pub(crate) fn wrap_angle(a: f64) -> f64 {
     if w > PI { w - TAU } else { w }
 }
 
-/// Vertical contact of a wheel centred at `centre` (world) of radius `radius_m`.
+/// Vertical contact of a wheel centred at `centre` (world) of radius `radius_m`. When the
+/// contact point lies within `tolerance_m` (horizontally) of `plane`'s sample, the terrain is
+/// not sampled again: the clearance is measured to that tangent plane (off by at most
+/// `κ·tolerance_m²/2` on a surface of curvature κ).
 pub(crate) fn vertical<T: Terrain + ?Sized>(
     terrain: &T,
     centre: &Vector3<f64>,
     radius_m: f64,
+    plane: Option<&TangentPlane>,
+    tolerance_m: f64,
 ) -> Result<Contact, ContactFailure> {
-    let s = sample(terrain, centre.x, centre.y)?;
     let point = Vector3::new(centre.x, centre.y, centre.z - radius_m);
+    if let Some(plane) = plane.filter(|p| p.covers(&point, tolerance_m)) {
+        return Ok(Contact {
+            point,
+            sample: plane.sample,
+            residual: plane.clearance(&point),
+            angle: 0.0,
+            sampled_xy: plane.xy,
+        });
+    }
+    let s = sample(terrain, centre.x, centre.y)?;
     Ok(Contact {
         point,
         sample: s,
         residual: point.z - s.height,
         angle: 0.0,
+        sampled_xy: (centre.x, centre.y),
     })
 }
 
@@ -112,6 +154,10 @@ pub(crate) struct RimStart {
     /// World (x, y) of the previous contact point, m, when known. With a known `slope` the
     /// search then corrects its start for the rim point's horizontal move since (see [`disc`]).
     pub point_xy: Option<(f64, f64)>,
+    /// The tangent plane of the previous search's last terrain sample (within one settle).
+    /// When the start point lies within the contact tolerance of that sample, the search
+    /// returns the start without sampling again (see [`disc`]).
+    pub plane: Option<TangentPlane>,
 }
 
 impl RimStart {
@@ -122,6 +168,7 @@ impl RimStart {
         slope: 0.0,
         angle_sin_cos: None,
         point_xy: None,
+        plane: None,
     };
 }
 
@@ -162,6 +209,11 @@ fn rotate(sin_a: f64, cos_a: f64, a: f64, d: f64) -> (f64, f64) {
 /// is the rim point after the move and its clearance is measured to the last sampled tangent
 /// plane, `N·(p(a') − p(a)) + g(a)`. That is exact on a plane; on a surface of curvature κ it is
 /// off by about `κ·tolerance_m²/2` (and the contact point by far less than `tolerance_m`).
+///
+/// For the same reason, when `start.plane` is known and the start point (the rim point lowest
+/// with respect to that plane, in the wheel's current frame) lies within `tolerance_m` of that
+/// plane's sample, the search returns it without sampling at all: this is what makes the last
+/// Newton step of a settle, whose contacts move by micrometres, nearly free.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn disc<T: Terrain + ?Sized>(
     terrain: &T,
@@ -217,6 +269,22 @@ pub(crate) fn disc<T: Terrain + ?Sized>(
         0.0
     };
     let rim = |sin_a: f64, cos_a: f64| centre + (forward * sin_a - up * cos_a) * radius_m;
+    if let Some(plane) = start.plane.filter(|_| start.normal.is_some()) {
+        let p = rim(sa, ca);
+        if plane.covers(&p, tolerance_m) {
+            return Ok((
+                Contact {
+                    point: p,
+                    sample: plane.sample,
+                    residual: plane.clearance(&p),
+                    angle: a,
+                    sampled_xy: plane.xy,
+                },
+                slope,
+                (sa, ca),
+            ));
+        }
+    }
     // The start is exact for the previous tangent plane, but the rim point has moved over the
     // terrain since: by Δ = p(a) − q horizontally (q: the previous contact). Its part along the
     // rim tangent t = dp/da, λ = Δ·t/|t|² (rad; t and Δ horizontal), changes T by about
@@ -274,6 +342,7 @@ pub(crate) fn disc<T: Terrain + ?Sized>(
                     sample: s,
                     residual,
                     angle: wrap_angle(a + step),
+                    sampled_xy: (point.x, point.y),
                 },
                 slope,
                 (s_end, c_end),

@@ -138,6 +138,13 @@ pub enum SettleError {
         /// What is wrong and how to fix it.
         reason: &'static str,
     },
+    /// The contact Jacobian is singular at the configuration whose sensitivity was asked for
+    /// ([`crate::Settler::sensitivity`]): the settled unknowns do not depend smoothly on the pose
+    /// there.
+    #[error(
+        "the contact Jacobian is singular at this configuration, so its sensitivity is undefined; settle it first (a converged configuration of this suspension on this terrain) or move the pose off the degenerate spot"
+    )]
+    SingularContactJacobian,
     /// A settle option is out of range.
     #[error("invalid SettleOptions::{field} = {value}; {hint}")]
     InvalidOptions {

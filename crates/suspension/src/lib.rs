@@ -57,7 +57,9 @@ pub use contact::ContactModel;
 pub use error::{GeometryError, SettleError, StopReason};
 pub use rigid::RigidChassis;
 pub use rocker_bogie::{RockerBogie, RockerBogieGeometry, RockerBogieSide};
-pub use settle::{Evaluation, MAX_UNKNOWNS, SettleOptions, Settler, SuspensionState};
+pub use settle::{
+    Evaluation, MAX_UNKNOWNS, Sensitivity, SettleOptions, Settler, StateDerivative, SuspensionState,
+};
 pub use suspension::{JointLimit, Suspension, WheelFrame};
 
 use nalgebra::Vector3;

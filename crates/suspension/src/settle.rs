@@ -6,7 +6,9 @@ use roughtraj_newton::{
 };
 use roughtraj_terrain::Terrain;
 
-use crate::contact::{self, Contact, ContactFailure, ContactModel, RimStart, wrap_angle};
+use crate::contact::{
+    self, Contact, ContactFailure, ContactModel, RimStart, TangentPlane, wrap_angle,
+};
 use crate::error::{SettleError, StopReason};
 use crate::suspension::{Suspension, WheelFrame, rot_x, rot_y, rot_z};
 use crate::{Configuration, MAX_JOINTS, MAX_WHEELS, PlanarPose, WheelContact};
@@ -14,17 +16,26 @@ use crate::{Configuration, MAX_JOINTS, MAX_WHEELS, PlanarPose, WheelContact};
 /// Most unknowns the solver can carry: z, roll, pitch and [`MAX_JOINTS`] coordinates.
 pub const MAX_UNKNOWNS: usize = 3 + MAX_JOINTS;
 
-/// Solver options.
+/// Solver options. Every field has a default (serde too: a table may give any subset of them);
+/// [`SettleOptions::validate`] checks them.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SettleOptions {
-    /// Converged when every contact residual is at most this, m. Default 1e-6.
+    /// Converged when every contact residual is at most this, m. Default 1e-9: Newton
+    /// converges quadratically, so the step from a micrometre residual to this one costs one
+    /// Jacobian solve and, with the contacts then moving by micrometres, no terrain sample (the
+    /// last evaluation measures the clearances to the terrain's last sampled tangent planes,
+    /// see `contact_tolerance_m`).
     pub tolerance_m: f64,
     /// Newton iterations allowed. Default 30.
     pub max_iterations: usize,
     /// Disc model: the rim search stops when its next move along the rim is at most this, m,
     /// and makes that last move on the terrain's last sampled tangent plane (exact on a plane;
     /// on a surface of curvature κ the clearance is off by about `κ·contact_tolerance_m²/2`,
-    /// 5e-13 m at the default on a 1 m⁻¹ surface). Default 1e-6.
+    /// 5e-13 m at the default on a 1 m⁻¹ surface). Likewise, within one settle a contact point
+    /// that moved at most this (horizontally) from the terrain's last sample under that wheel
+    /// is measured against that sample's tangent plane without sampling again (both contact
+    /// models; same bound). Default 1e-6.
     pub contact_tolerance_m: f64,
     /// Disc model: rim search steps allowed per wheel and evaluation. Default 40.
     pub max_contact_iterations: usize,
@@ -34,10 +45,47 @@ pub struct SettleOptions {
     pub check_joint_limits: bool,
 }
 
+impl SettleOptions {
+    /// Checks the options: both tolerances positive and finite, at least one Newton and one
+    /// rim-search iteration.
+    ///
+    /// # Errors
+    /// [`SettleError::InvalidOptions`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), SettleError> {
+        let length = "give a positive finite length in metres";
+        let count = "give at least 1";
+        for (field, value, good, hint) in [
+            (
+                "tolerance_m",
+                self.tolerance_m,
+                self.tolerance_m > 0.0 && self.tolerance_m.is_finite(),
+                length,
+            ),
+            (
+                "contact_tolerance_m",
+                self.contact_tolerance_m,
+                self.contact_tolerance_m > 0.0 && self.contact_tolerance_m.is_finite(),
+                length,
+            ),
+            (
+                "max_contact_iterations",
+                self.max_contact_iterations as f64,
+                self.max_contact_iterations >= 1,
+                count,
+            ),
+        ] {
+            if !good {
+                return Err(SettleError::InvalidOptions { field, value, hint });
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Default for SettleOptions {
     fn default() -> Self {
         Self {
-            tolerance_m: 1e-6,
+            tolerance_m: 1e-9,
             max_iterations: 30,
             contact_tolerance_m: 1e-6,
             max_contact_iterations: 40,
@@ -116,6 +164,144 @@ const EMPTY_EVALUATION: Evaluation = Evaluation {
     cols: 0,
 };
 
+/// Derivatives of the settled unknowns with respect to one input (a pose component or one
+/// wheel's steering angle), at a converged configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateDerivative {
+    /// ∂z, m per unit of the input (m for x and y, rad for yaw and steering).
+    pub z: f64,
+    /// ∂roll, rad per unit of the input.
+    pub roll: f64,
+    /// ∂pitch, rad per unit of the input.
+    pub pitch: f64,
+    coordinates: [f64; MAX_JOINTS],
+    joints: [f64; MAX_JOINTS],
+    coordinate_count: usize,
+    joint_count: usize,
+}
+
+impl StateDerivative {
+    const ZERO: StateDerivative = StateDerivative {
+        z: 0.0,
+        roll: 0.0,
+        pitch: 0.0,
+        coordinates: [0.0; MAX_JOINTS],
+        joints: [0.0; MAX_JOINTS],
+        coordinate_count: 0,
+        joint_count: 0,
+    };
+
+    /// ∂ of the suspension coordinates (the solver's unknowns after z, roll, pitch), in the
+    /// suspension's coordinate order, per unit of the input.
+    pub fn coordinates(&self) -> &[f64] {
+        self.coordinates.get(..self.coordinate_count).unwrap_or(&[])
+    }
+
+    /// ∂ of the reported joint angles ([`Configuration::joints`] order), rad per unit of the
+    /// input.
+    pub fn joints(&self) -> &[f64] {
+        self.joints.get(..self.joint_count).unwrap_or(&[])
+    }
+
+    /// ∂ of the solver's unknowns `(z, roll, pitch, coordinates…)` in that order.
+    pub fn unknowns(&self) -> impl Iterator<Item = f64> + '_ {
+        [self.z, self.roll, self.pitch]
+            .into_iter()
+            .chain(self.coordinates().iter().copied())
+    }
+}
+
+/// How a settled configuration moves with its pose and steering angles: the implicit function
+/// theorem on the converged contact system `e(u, pose, δ) = 0`,
+/// `du/dpose = −(∂e/∂u)⁻¹ ∂e/∂pose` (see [`Settler::sensitivity`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensitivity {
+    /// ∂/∂x (world x of the reference point), per m.
+    pub x: StateDerivative,
+    /// ∂/∂y (world y of the reference point), per m.
+    pub y: StateDerivative,
+    /// ∂/∂yaw, per rad.
+    pub yaw: StateDerivative,
+    /// Largest |contact residual| at the configuration the derivatives were taken at, m.
+    pub max_residual: f64,
+    steering: [StateDerivative; MAX_WHEELS],
+    wheel_count: usize,
+}
+
+impl Sensitivity {
+    /// ∂/∂δ_i for each wheel's steering angle δ_i ([`Suspension::wheel_names`] order), per
+    /// rad. Zero for every wheel with the vertical contact model (its contact point stays a
+    /// radius below the wheel centre, which steering does not move).
+    pub fn steering(&self) -> &[StateDerivative] {
+        self.steering.get(..self.wheel_count).unwrap_or(&[])
+    }
+}
+
+/// Right-hand sides of the sensitivity system: x, y, yaw and one per wheel's steering.
+const SENSITIVITY_INPUTS: usize = 3 + MAX_WHEELS;
+
+/// Solves `A X = B` in place (`n` unknowns, `k` right-hand sides, the solution left in `b`) by
+/// Gaussian elimination with partial pivoting; `false` if a pivot is below `1e-13` times the
+/// largest entry of `A` (numerically singular).
+///
+/// Hand-written rather than nalgebra's fixed-size LU because the size is only known at run
+/// time (3 + the suspension's coordinates) and the arrays must stay on the stack; at ≤ 11
+/// unknowns partial pivoting is as stable as anything fancier.
+#[allow(clippy::needless_range_loop)]
+fn solve_in_place(
+    a: &mut [[f64; MAX_UNKNOWNS]; MAX_UNKNOWNS],
+    b: &mut [[f64; SENSITIVITY_INPUTS]; MAX_UNKNOWNS],
+    n: usize,
+    k: usize,
+) -> bool {
+    let n = n.min(MAX_UNKNOWNS);
+    let k = k.min(SENSITIVITY_INPUTS);
+    let scale = a
+        .iter()
+        .take(n)
+        .flat_map(|row| row.iter().take(n))
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return false;
+    }
+    for col in 0..n {
+        let mut pivot = col;
+        for row in col + 1..n {
+            if a[row][col].abs() > a[pivot][col].abs() {
+                pivot = row;
+            }
+        }
+        if a[pivot][col].abs() <= 1e-13 * scale {
+            return false;
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        let inv = 1.0 / a[col][col];
+        for row in col + 1..n {
+            let f = a[row][col] * inv;
+            if f != 0.0 {
+                for j in col..n {
+                    a[row][j] -= f * a[col][j];
+                }
+                for j in 0..k {
+                    b[row][j] -= f * b[col][j];
+                }
+            }
+        }
+    }
+    for col in (0..n).rev() {
+        let inv = 1.0 / a[col][col];
+        for j in 0..k {
+            let mut v = b[col][j];
+            for c in col + 1..n {
+                v -= a[col][c] * b[c][j];
+            }
+            b[col][j] = v * inv;
+        }
+    }
+    true
+}
+
 /// Failure of one evaluation: which wheel, and why.
 #[derive(Debug, Clone, Copy, thiserror::Error)]
 #[error("contact evaluation failed on wheel {wheel}")]
@@ -149,6 +335,7 @@ impl WheelEval {
             },
             residual: 0.0,
             angle: 0.0,
+            sampled_xy: (0.0, 0.0),
         },
         moving_point: Vector3::new(0.0, 0.0, 0.0),
         centre: Vector3::new(0.0, 0.0, 0.0),
@@ -235,8 +422,14 @@ impl Workspace {
         {
             let centre = self.origin + r * frame.centre_m;
             let found = match model {
-                ContactModel::Vertical => contact::vertical(terrain, &centre, frame.radius_m)
-                    .map(|c| (c, 0.0, (0.0, 1.0))),
+                ContactModel::Vertical => contact::vertical(
+                    terrain,
+                    &centre,
+                    frame.radius_m,
+                    rim.plane.as_ref(),
+                    o.contact_tolerance_m,
+                )
+                .map(|c| (c, 0.0, (0.0, 1.0))),
                 ContactModel::Disc => {
                     let w = r * frame.rotation;
                     contact::disc(
@@ -259,6 +452,10 @@ impl Workspace {
                 slope: found_slope,
                 angle_sin_cos: Some(angle_sin_cos),
                 point_xy: Some((c.point.x, c.point.y)),
+                plane: Some(TangentPlane {
+                    xy: c.sampled_xy,
+                    sample: c.sample,
+                }),
             };
             *slope = found_slope;
             *wheel = WheelEval {
@@ -302,6 +499,32 @@ impl Workspace {
             *out = n_body.dot(dc) + dw.dot(&twist);
         }
         row
+    }
+
+    /// Row `i` of the contact residuals' derivatives with respect to the pose and to wheel
+    /// `i`'s own steering angle, at the last evaluated state: `(∂e_i/∂x, ∂e_i/∂y, ∂e_i/∂yaw)`
+    /// (per m, m, rad) and `∂e_i/∂δ_i` (per rad). The pose moves every point of the vehicle
+    /// rigidly, `∂q/∂x = e_x`, `∂q/∂y = e_y`, `∂q/∂yaw = e_z × (q − o)`; steering turns the
+    /// wheel frame about its z axis through the centre, which moves the disc contact's rim
+    /// point by `(R·W·e_z) × (q − c)` and the vertical model's contact not at all. As for
+    /// [`jacobian_row`](Self::jacobian_row), the rim angle's own variation drops out.
+    fn pose_row(&self, i: usize, model: ContactModel) -> ([f64; 3], f64) {
+        let (Some(w), Some(frame)) = (self.wheels.get(i), self.frames.get(i)) else {
+            return ([0.0; 3], 0.0);
+        };
+        let s = &w.contact.sample;
+        let n = Vector3::new(-s.dz_dx, -s.dz_dy, 1.0);
+        let arm = w.moving_point - self.origin;
+        // N·(e_z × arm) = N_y·arm_x − N_x·arm_y.
+        let d_yaw = n.y * arm.x - n.x * arm.y;
+        let d_steer = match model {
+            ContactModel::Vertical => 0.0,
+            ContactModel::Disc => {
+                let axis = self.rotation * frame.rotation.column(2);
+                n.dot(&axis.cross(&(w.moving_point - w.centre)))
+            }
+        };
+        ([n.x, n.y, d_yaw], d_steer)
     }
 
     fn max_abs_residual(&self) -> f64 {
@@ -615,6 +838,149 @@ impl<S: Suspension> Settler<S> {
         Ok(work.evaluation())
     }
 
+    /// How the settled configuration moves with its pose and steering: the derivatives of
+    /// `(z, roll, pitch, coordinates…)` — and of the joint angles — with respect to the pose's
+    /// x, y and yaw and to each wheel's steering angle, at `configuration` (a converged result
+    /// of [`settle`](Self::settle) with this settler's suspension and contact model;
+    /// `steering_rad` as given to that settle).
+    ///
+    /// By the implicit function theorem on the contact system `e(u, pose, δ) = 0`:
+    /// `du/dpose = −(∂e/∂u)⁻¹ ∂e/∂pose`, with `∂e/∂u` the settle's analytic Jacobian and
+    /// `∂e_i/∂pose = N_i·∂q_i/∂pose` from the same rigid-motion kinematics (`N_i` the terrain
+    /// gradient normal at the contact; for the disc model the envelope theorem removes the rim
+    /// angle, as in the settle). The contacts are re-evaluated at the configuration, starting
+    /// from its own contacts (about one terrain sample per wheel), so the derivatives are those
+    /// of the configuration given, not of a settle's last iterate. No allocation.
+    ///
+    /// With more wheels than unknowns (a rigid chassis with 4+ wheels) the configuration is a
+    /// least-squares fit and this returns the Gauss–Newton sensitivity
+    /// `−(JᵀJ)⁻¹ Jᵀ ∂e/∂pose`: exact when the residuals are zero, otherwise off by terms of the
+    /// order of the residuals times the terrain's curvature (the exact derivative needs the
+    /// terrain's second derivatives, which [`Terrain`] does not provide).
+    ///
+    /// # Errors
+    /// As [`evaluate`](Self::evaluate); [`SettleError::InvalidSuspension`] for a configuration
+    /// of another suspension; [`SettleError::SingularContactJacobian`] where the derivatives do
+    /// not exist.
+    pub fn sensitivity<T: Terrain + ?Sized>(
+        &self,
+        terrain: &T,
+        configuration: &Configuration,
+        steering_rad: &[f64],
+    ) -> Result<Sensitivity, SettleError> {
+        self.validate()?;
+        let pose = configuration.pose();
+        check_pose(&pose)?;
+        if configuration.joints().len() != self.suspension.joint_names().len() {
+            return Err(SettleError::InvalidSuspension {
+                reason: "the configuration has another joint count than this suspension; pass a configuration this settler settled",
+            });
+        }
+        let state = SuspensionState::from_configuration(configuration, &self.suspension);
+        if !state.is_finite() {
+            return Err(SettleError::NonFinite {
+                what: "configuration",
+                value: f64::NAN,
+            });
+        }
+        let steering = self.steering(steering_rad)?;
+        let mut work = Workspace::new();
+        let rows = self.suspension.wheel_count().min(MAX_WHEELS);
+        let same_model = configuration.contacts().len() == rows
+            && configuration.contact_model == Some(self.contact);
+        for (i, rim) in work.rim.iter_mut().enumerate().take(rows) {
+            if let (true, Some(c)) = (same_model, configuration.contacts.get(i)) {
+                *rim = RimStart {
+                    angle: configuration.contact_angles.get(i).copied().unwrap_or(0.0),
+                    normal: Some(c.normal),
+                    slope: configuration.contact_slopes.get(i).copied().unwrap_or(0.0),
+                    angle_sin_cos: configuration.contact_angle_sin_cos.get(i).copied(),
+                    point_xy: Some((c.point.x, c.point.y)),
+                    plane: None,
+                };
+            }
+        }
+        let terrain: &dyn Terrain = &terrain;
+        work.evaluate(
+            &self.suspension,
+            terrain,
+            self.contact,
+            &self.options,
+            &pose,
+            &state,
+            &steering,
+        )
+        .map_err(|f| self.failure(f))?;
+        let cols = 3 + work.coords;
+        let inputs = 3 + rows;
+        // Normal equations for least squares (rows > cols); the square system as it is.
+        let mut a = [[0.0; MAX_UNKNOWNS]; MAX_UNKNOWNS];
+        let mut b = [[0.0; SENSITIVITY_INPUTS]; MAX_UNKNOWNS];
+        let mut jac = [[0.0; MAX_UNKNOWNS]; MAX_WHEELS];
+        let mut rhs = [[0.0; SENSITIVITY_INPUTS]; MAX_WHEELS];
+        for i in 0..rows {
+            if let (Some(j), Some(r)) = (jac.get_mut(i), rhs.get_mut(i)) {
+                *j = work.jacobian_row(i);
+                let (d_pose, d_steer) = work.pose_row(i, self.contact);
+                r[..3].copy_from_slice(&d_pose);
+                if let Some(v) = r.get_mut(3 + i) {
+                    *v = d_steer;
+                }
+            }
+        }
+        if rows == cols {
+            for ((ar, br), (jr, rr)) in a.iter_mut().zip(b.iter_mut()).zip(jac.iter().zip(&rhs)) {
+                *ar = *jr;
+                *br = *rr;
+            }
+        } else {
+            for (p, (ar, br)) in a.iter_mut().zip(b.iter_mut()).enumerate().take(cols) {
+                for (jr, rr) in jac.iter().zip(&rhs).take(rows) {
+                    let w = jr[p];
+                    for (x, y) in ar.iter_mut().zip(jr).take(cols) {
+                        *x += w * y;
+                    }
+                    for (x, y) in br.iter_mut().zip(rr).take(inputs) {
+                        *x += w * y;
+                    }
+                }
+            }
+        }
+        if !solve_in_place(&mut a, &mut b, cols, inputs) {
+            return Err(SettleError::SingularContactJacobian);
+        }
+        let joint_count = self.suspension.joint_names().len().min(MAX_JOINTS);
+        let derivative = |input: usize| {
+            // du = −(∂e/∂u)⁻¹ ∂e/∂input.
+            let column = |j: usize| -b.get(j).and_then(|r| r.get(input)).copied().unwrap_or(0.0);
+            let mut d = StateDerivative {
+                z: column(0),
+                roll: column(1),
+                pitch: column(2),
+                coordinate_count: work.coords,
+                joint_count,
+                ..StateDerivative::ZERO
+            };
+            for (k, c) in d.coordinates.iter_mut().enumerate().take(work.coords) {
+                *c = column(3 + k);
+            }
+            d.joints = self.suspension.joint_rates(&d.coordinates);
+            d
+        };
+        let mut steering_derivatives = [StateDerivative::ZERO; MAX_WHEELS];
+        for (i, d) in steering_derivatives.iter_mut().enumerate().take(rows) {
+            *d = derivative(3 + i);
+        }
+        Ok(Sensitivity {
+            x: derivative(0),
+            y: derivative(1),
+            yaw: derivative(2),
+            max_residual: work.max_abs_residual(),
+            steering: steering_derivatives,
+            wheel_count: rows,
+        })
+    }
+
     /// Settles the vehicle at `pose` on `terrain`.
     ///
     /// `seed` is a previous configuration to start from (warm start; the forward simulator
@@ -674,6 +1040,8 @@ impl<S: Suspension> Settler<S> {
                             slope: seed.contact_slopes.get(i).copied().unwrap_or(0.0),
                             angle_sin_cos: seed.contact_angle_sin_cos.get(i).copied(),
                             point_xy: Some((c.point.x, c.point.y)),
+                            // The pose moved: the seed's tangent planes are not reused.
+                            plane: None,
                         },
                         _ => RimStart::LOWEST,
                     };
@@ -690,6 +1058,7 @@ impl<S: Suspension> Settler<S> {
                         slope: 0.0,
                         angle_sin_cos: Some((0.0, 1.0)),
                         point_xy: None,
+                        plane: None,
                     };
                 }
                 state
@@ -796,28 +1165,7 @@ impl<S: Suspension> Settler<S> {
         if !reason.is_empty() {
             return Err(SettleError::InvalidSuspension { reason });
         }
-        let o = &self.options;
-        for (field, value, good) in [
-            (
-                "tolerance_m",
-                o.tolerance_m,
-                o.tolerance_m > 0.0 && o.tolerance_m.is_finite(),
-            ),
-            (
-                "contact_tolerance_m",
-                o.contact_tolerance_m,
-                o.contact_tolerance_m > 0.0 && o.contact_tolerance_m.is_finite(),
-            ),
-        ] {
-            if !good {
-                return Err(SettleError::InvalidOptions {
-                    field,
-                    value,
-                    hint: "give a positive finite length in metres",
-                });
-            }
-        }
-        Ok(())
+        self.options.validate()
     }
 
     fn steering(&self, steering_rad: &[f64]) -> Result<[f64; MAX_WHEELS], SettleError> {

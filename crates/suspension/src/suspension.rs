@@ -130,8 +130,24 @@ pub trait Suspension: Send + Sync + std::fmt::Debug {
     /// suspension's couplings (others are projected onto them, e.g. ρ = (left − right)/2).
     fn coordinates_from_joints(&self, joints: &[f64; MAX_JOINTS]) -> [f64; MAX_JOINTS];
 
+    /// Rates of the reported joint angles for the coordinate rates `coordinate_rates` (the
+    /// Jacobian of [`joints_from_coordinates`](Self::joints_from_coordinates) applied to them).
+    /// The default assumes that map is affine (true of both suspensions here) and takes the
+    /// difference of two calls; override it for a non-linear map.
+    fn joint_rates(&self, coordinate_rates: &[f64; MAX_JOINTS]) -> [f64; MAX_JOINTS] {
+        let mut rates = self.joints_from_coordinates(coordinate_rates);
+        let offset = self.joints_from_coordinates(&[0.0; MAX_JOINTS]);
+        for (r, o) in rates.iter_mut().zip(offset) {
+            *r -= o;
+        }
+        rates
+    }
+
     /// Every wheel's frame (body frame) and its derivatives at `coordinates`, with wheel `i`
-    /// steered by `steering_rad[i]` about its steering axis (zero for fixed wheels).
+    /// steered by `steering_rad[i]` about its steering axis (zero for fixed wheels). The
+    /// steering axis is the wheel frame's own z axis through the wheel centre (steering turns
+    /// the wheel frame about it and does not move the centre): [`crate::Settler::sensitivity`]
+    /// relies on that for its steering derivatives.
     fn wheel_frames(
         &self,
         coordinates: &[f64; MAX_JOINTS],
@@ -164,6 +180,9 @@ macro_rules! forward_suspension {
             }
             fn coordinates_from_joints(&self, joints: &[f64; MAX_JOINTS]) -> [f64; MAX_JOINTS] {
                 (**self).coordinates_from_joints(joints)
+            }
+            fn joint_rates(&self, coordinate_rates: &[f64; MAX_JOINTS]) -> [f64; MAX_JOINTS] {
+                (**self).joint_rates(coordinate_rates)
             }
             fn wheel_frames(
                 &self,

@@ -8,4 +8,5 @@ mod jacobian;
 mod oracle;
 mod planes;
 mod random_terrain;
+mod sensitivity;
 mod warm_start;

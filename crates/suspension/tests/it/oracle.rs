@@ -91,12 +91,13 @@ fn disc_settle_matches_the_independent_rocky7_simulator_on_all_60_poses() {
         worst[0] = worst[0].max(d_state);
         worst[1] = worst[1].max(d_contact);
         worst[2] = worst[2].max(c.max_residual);
+        // The oracle converged to 1e-8 (state), the default settle to 1e-9 m residuals.
         assert!(
-            d_state < 1e-6,
+            d_state < 1e-7,
             "pose {pose:?}: state differs by {d_state:e}"
         );
         assert!(
-            d_contact < 1e-6,
+            d_contact < 1e-7,
             "pose {pose:?}: contact point differs by {d_contact:e} m"
         );
     }

@@ -32,7 +32,7 @@ fn rocky7_disc_contacts_are_tangent_on_random_terrains_with_steering() {
             steering[3] = rng.range(-1.0, 1.0);
         }
         let c = settler.settle(&terrain, pose, None, &steering).unwrap();
-        assert!(c.max_residual <= 1e-6);
+        assert!(c.max_residual <= 1e-9);
         let wheels = rocky7_world_wheels(
             (pose.x, pose.y, pose.yaw),
             c.z,
@@ -44,7 +44,7 @@ fn rocky7_disc_contacts_are_tangent_on_random_terrains_with_steering() {
         for (w, contact) in wheels.iter().zip(c.contacts()) {
             let (clearance, point) = brute_force_contact(&terrain, w);
             assert!(
-                clearance.abs() <= 1e-6,
+                clearance.abs() <= 1e-9,
                 "case {case}: brute-force clearance {clearance:e}"
             );
             assert!(
@@ -84,7 +84,7 @@ fn rocky7_vertical_contacts_are_a_radius_below_the_centres_on_random_terrains() 
         );
         for (w, contact) in wheels.iter().zip(c.contacts()) {
             let (h, _, _) = terrain.eval(w.centre.x, w.centre.y);
-            assert!((w.centre.z - w.radius - h).abs() <= 1e-6);
+            assert!((w.centre.z - w.radius - h).abs() <= 1e-9);
             assert!((contact.point - (w.centre - Vector3::new(0.0, 0.0, w.radius))).norm() < 1e-9);
         }
     }
@@ -93,9 +93,10 @@ fn rocky7_vertical_contacts_are_a_radius_below_the_centres_on_random_terrains() 
 #[test]
 fn warm_start_from_a_nearby_configuration_agrees_with_cold_start() {
     let mut rng = SplitMix(7);
-    // At the default 1 µm residual tolerance the state is determined to a few µm / µrad (the
-    // inverse Jacobian amplifies residuals); at 1e-10 m both starts must agree to 1e-8.
-    for (tolerance_m, agreement) in [(1e-6, 1e-5), (1e-10, 1e-8)] {
+    // At a 1 µm residual tolerance the state is determined to a few µm / µrad (the inverse
+    // Jacobian amplifies residuals); at the default 1e-9 m and at 1e-10 m both starts must
+    // agree to 1e-8.
+    for (tolerance_m, agreement) in [(1e-6, 1e-5), (1e-9, 1e-8), (1e-10, 1e-8)] {
         let options = SettleOptions {
             tolerance_m,
             ..SettleOptions::default()
@@ -180,7 +181,7 @@ fn three_wheeled_rigid_chassis_touches_random_terrains() {
             };
             let (clearance, point) = brute_force_contact(&terrain, &w);
             assert!(
-                clearance.abs() <= 1e-6,
+                clearance.abs() <= 1e-9,
                 "case {case}: clearance {clearance:e}"
             );
             assert!((point - contact.point).norm() < 1e-5);

@@ -92,24 +92,27 @@ fn warm_settles_along_a_path_take_one_newton_step_and_few_terrain_samples() {
             "{} Newton steps at {pose:?}",
             c.iterations
         );
-        // At least one sample per wheel and evaluation; a warm settle is two evaluations.
-        assert!(taken >= 6 * settler.last_evaluations());
-        assert!(c.max_residual <= 1e-6);
+        // A warm settle is three evaluations: at the seed (about two samples per wheel), after
+        // the first Newton step (about one), and after the second, whose contacts moved by
+        // micrometres and are measured on the last sampled tangent planes (none).
+        assert!(settler.last_evaluations() <= 3);
+        assert!(taken >= 6 * (settler.last_evaluations() - 1));
+        assert!(c.max_residual <= 1e-9);
         // The warm start does not change the answer: a cold settle finds the same configuration
-        // (to what 1e-6 m residuals determine: the inverse Jacobian amplifies them ~10×).
+        // (to what 1e-9 m residuals determine: the inverse Jacobian amplifies them ~10×).
         let reference = cold.settle(&terrain, *pose, None, &[]).unwrap();
         terrain.take();
         let d = max_state_difference(&c, &reference);
         assert!(
-            d < 1e-5,
+            d < 1e-8,
             "warm and cold settles differ by {d:e} at {pose:?}"
         );
         previous = c;
     }
     let mean = samples as f64 / (poses.len() - 1) as f64;
     eprintln!("warm settle: {mean:.2} terrain samples on average");
-    // Two evaluations of six wheels, most rim searches done after one or two samples (the
-    // rim search before the warm-start and tangent-plane changes took 36).
+    // Three evaluations of six wheels, the last one free, most rim searches done after one or
+    // two samples (the rim search before the warm-start and tangent-plane changes took 36).
     assert!(mean <= 24.0, "{mean} terrain samples per warm settle");
 }
 
@@ -119,7 +122,8 @@ fn rim_starts_corrected_for_the_contacts_move_save_samples_after_the_newton_step
     // moved 2.5 cm over curved terrain); the second, after the Newton step, starts from the
     // first's contacts corrected for the rim points' small horizontal moves with the secant
     // curvature and should mostly need one. 12 + 6 = 18 at best; without the correction the
-    // second evaluation averages about 1.4 per wheel (20.6 in all on this path).
+    // second evaluation averages about 1.4 per wheel (20.6 in all on this path). The third,
+    // after the step from a ~1e-7 m residual to the 1e-9 m tolerance, needs none.
     let terrain = Counting::new(Waves::oracle());
     let mut settler = rocky7_disc();
     let poses = path();
@@ -136,7 +140,7 @@ fn rim_starts_corrected_for_the_contacts_move_save_samples_after_the_newton_step
     let settles = (poses.len() - 1) as f64;
     let mean = samples as f64 / settles;
     assert!(
-        evaluations as f64 / settles <= 2.1,
+        evaluations as f64 / settles <= 3.1,
         "{evaluations} evaluations"
     );
     assert!(mean <= 19.0, "{mean} terrain samples per warm settle");
@@ -145,7 +149,9 @@ fn rim_starts_corrected_for_the_contacts_move_save_samples_after_the_newton_step
 #[test]
 fn on_a_plane_each_rim_search_takes_one_terrain_sample() {
     // The rim search starts at the rim point lowest with respect to the last known tangent
-    // plane, which on a plane is the contact itself: one sample per wheel and evaluation.
+    // plane, which on a plane is the contact itself: at most one sample per wheel and
+    // evaluation, and none once the contact moved less than the contact tolerance from the
+    // last sample (the settle's last evaluation).
     let terrain = Counting::new(Plane {
         height: 0.05,
         slope_x: 0.12,
@@ -174,7 +180,11 @@ fn on_a_plane_each_rim_search_takes_one_terrain_sample() {
         let c = settler
             .settle(&terrain, pose, Some(&previous), &[])
             .unwrap();
-        assert_eq!(terrain.take(), 6 * settler.last_evaluations());
+        let taken = terrain.take();
+        assert!(
+            taken <= 6 * settler.last_evaluations() && taken >= 6,
+            "{taken} samples"
+        );
         // The rim's lowest point with respect to the plane, in closed form: the clearance of
         // the centre above the plane along the normal, minus the radius, scaled to vertical.
         let n = nalgebra::Vector3::new(-0.12, 0.07, 1.0);
