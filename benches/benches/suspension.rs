@@ -1,7 +1,8 @@
 //! Criterion benchmarks for roughtraj-suspension: Rocky 7 settles with the disc contact model,
 //! cold (no seed: best-fit-plane guess) and warm (seeded from the configuration settled 2 cm
 //! away), on the oracle's two-wave analytic terrain and on a bicubic grid sampled from it; and the
-//! forward simulator's pattern, a chain of settles 2.5 cm apart each seeded by the previous one.
+//! forward simulator's pattern, a chain of settles 2.5 cm apart each seeded by the previous one;
+//! and the sensitivity (implicit-function-theorem derivatives) of a settled configuration.
 #![allow(clippy::expect_used)]
 use std::hint::black_box;
 
@@ -68,6 +69,19 @@ fn bench_terrain<T: Terrain>(c: &mut Criterion, name: &str, terrain: &T) {
         b.iter(|| {
             k = (k + 1) % N;
             black_box(settler.settle(terrain, black_box(poses[k]), Some(&seeds[k]), &[]))
+        })
+    });
+    // The implicit-function-theorem sensitivity of a settled configuration (what an exact
+    // trajectory Jacobian needs per settle), next to the warm settle it follows.
+    let settled: Vec<Configuration> = poses
+        .iter()
+        .zip(&seeds)
+        .map(|(p, s)| settler.settle(terrain, *p, Some(s), &[]).expect("settles"))
+        .collect();
+    c.bench_function(&format!("suspension/rocky7_disc_sensitivity/{name}"), |b| {
+        b.iter(|| {
+            k = (k + 1) % N;
+            black_box(settler.sensitivity(terrain, black_box(&settled[k]), &[]))
         })
     });
     // The forward simulator's pattern: 2.5 cm steps along a gentle curve, each settle seeded

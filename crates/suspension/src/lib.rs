@@ -27,6 +27,22 @@
 //! theorem the rim angle's variation drops out). Rocky 7 has 6 unknowns and 6 residuals; a rigid
 //! chassis with more than 3 wheels is solved in the least-squares sense.
 //!
+//! # Precision
+//! The default tolerance is 1e-9 m on every contact residual ([`SettleOptions::tolerance_m`]).
+//! Newton converges quadratically, so that costs one more Jacobian solve than a 1 µm tolerance
+//! and, since the contacts then move by less than [`SettleOptions::contact_tolerance_m`] from the
+//! terrain's last sample under each wheel, no more terrain samples: the last evaluation
+//! measures each clearance on the last sampled tangent plane (off by at most `κ·(1 µm)²/2` on a
+//! surface of curvature κ).
+//!
+//! # Sensitivities
+//! [`Settler::sensitivity`] differentiates a settled configuration with respect to its pose
+//! (x, y, yaw) and each wheel's steering angle by the implicit function theorem on the converged
+//! contact system: `du/dpose = −(∂e/∂u)⁻¹ ∂e/∂pose`, with `∂e/∂u` the settle's Jacobian and
+//! `∂e_i/∂pose = N_i·∂p_i/∂pose` from the same rigid-motion kinematics (`∂p/∂x = e_x`,
+//! `∂p/∂y = e_y`, `∂p/∂yaw = e_z × (p − o)`; steering turns the rim about the wheel frame's z
+//! axis through the centre). No allocation; verified against central differences of settles.
+//!
 //! # Example
 //! ```
 //! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
@@ -36,12 +52,18 @@
 //! let ground = Plane { height: 0.0, slope_x: 0.1, slope_y: 0.0 }; // 10 % uphill along +x
 //! let pose = PlanarPose { x: 1.0, y: 2.0, yaw: 0.0 };
 //! let first = settler.settle(&ground, pose, None, &[]).unwrap();
-//! assert!(first.max_residual < 1e-6);
+//! assert!(first.max_residual <= 1e-9);
 //! assert!((first.pitch + 0.1_f64.atan()).abs() < 1e-3); // nose up on the slope
 //! // Warm start from the previous configuration, a little further along.
 //! let next = settler.settle(&ground, PlanarPose { x: 1.01, ..pose }, Some(&first), &[]).unwrap();
 //! assert_eq!(next.joints().len(), 4); // rocker_left, rocker_right, bogie_left, bogie_right
 //! assert!(next.iterations <= 3);
+//! // How the configuration moves with the pose: on this plane, climbing 1 m along +x raises
+//! // the rover 0.1 m, and turning it changes roll and pitch but not the altitude's slope.
+//! let d = settler.sensitivity(&ground, &next, &[]).unwrap();
+//! assert!((d.x.z - 0.1).abs() < 1e-9 && d.y.z.abs() < 1e-9);
+//! assert!(d.x.pitch.abs() < 1e-9 && d.yaw.roll.abs() > 0.01);
+//! assert_eq!(d.x.joints().len(), 4);
 //! ```
 
 mod contact;

@@ -384,6 +384,31 @@ impl Workspace {
         }
     }
 
+    /// The vehicle's kinematics at `state` (wheel frames, body rotation and its axes, origin,
+    /// sizes), without any contact.
+    fn place(
+        &mut self,
+        suspension: &dyn Suspension,
+        pose: &PlanarPose,
+        state: &SuspensionState,
+        steering: &[f64; MAX_WHEELS],
+    ) {
+        suspension.wheel_frames(&state.coordinates, steering, &mut self.frames);
+        // The yaw is fixed during a settle: Rz is recomputed only when it changes.
+        if pose.yaw.to_bits() != self.yaw_rad.to_bits() {
+            self.yaw_rad = pose.yaw;
+            self.rot_yaw = rot_z(pose.yaw);
+        }
+        let (rz, ry, rx) = (self.rot_yaw, rot_y(state.pitch), rot_x(state.roll));
+        let rzy = rz * ry;
+        self.rotation = rzy * rx;
+        self.roll_axis = rzy.column(0).into_owned();
+        self.pitch_axis = rz.column(1).into_owned();
+        self.origin = Vector3::new(pose.x, pose.y, state.z);
+        self.rows = suspension.wheel_count().min(MAX_WHEELS);
+        self.coords = suspension.coordinate_count().min(MAX_JOINTS);
+    }
+
     /// Contacts and residuals at `state` (the Jacobian is formed on demand by
     /// [`jacobian_row`](Self::jacobian_row)); the rim searches start from, and update, `rim`.
     #[allow(clippy::too_many_arguments)]
@@ -397,21 +422,8 @@ impl Workspace {
         state: &SuspensionState,
         steering: &[f64; MAX_WHEELS],
     ) -> Result<(), EvalFailure> {
-        suspension.wheel_frames(&state.coordinates, steering, &mut self.frames);
-        // The yaw is fixed during a settle: Rz is recomputed only when it changes.
-        if pose.yaw.to_bits() != self.yaw_rad.to_bits() {
-            self.yaw_rad = pose.yaw;
-            self.rot_yaw = rot_z(pose.yaw);
-        }
-        let (rz, ry, rx) = (self.rot_yaw, rot_y(state.pitch), rot_x(state.roll));
-        let rzy = rz * ry;
-        let r = rzy * rx;
-        self.rotation = r;
-        self.roll_axis = rzy.column(0).into_owned();
-        self.pitch_axis = rz.column(1).into_owned();
-        self.origin = Vector3::new(pose.x, pose.y, state.z);
-        self.rows = suspension.wheel_count().min(MAX_WHEELS);
-        self.coords = suspension.coordinate_count().min(MAX_JOINTS);
+        self.place(suspension, pose, state, steering);
+        let r = self.rotation;
         for (i, ((frame, wheel), (rim, slope))) in self
             .frames
             .iter()
@@ -848,9 +860,11 @@ impl<S: Suspension> Settler<S> {
     /// `du/dpose = −(∂e/∂u)⁻¹ ∂e/∂pose`, with `∂e/∂u` the settle's analytic Jacobian and
     /// `∂e_i/∂pose = N_i·∂q_i/∂pose` from the same rigid-motion kinematics (`N_i` the terrain
     /// gradient normal at the contact; for the disc model the envelope theorem removes the rim
-    /// angle, as in the settle). The contacts are re-evaluated at the configuration, starting
-    /// from its own contacts (about one terrain sample per wheel), so the derivatives are those
-    /// of the configuration given, not of a settle's last iterate. No allocation.
+    /// angle, as in the settle). The contacts are found again at the configuration (starting
+    /// from its own, about one terrain sample per wheel; a hand-made configuration from
+    /// [`Configuration::from_state`] has none and starts from the wheels' lowest points), so
+    /// the terrain normals are sampled at the contacts (the rim searches run to 1e-9 m here,
+    /// or the settle's `contact_tolerance_m` if tighter). No allocation.
     ///
     /// With more wheels than unknowns (a rigid chassis with 4+ wheels) the configuration is a
     /// least-squares fit and this returns the Gauss–Newton sensitivity
@@ -888,6 +902,9 @@ impl<S: Suspension> Settler<S> {
         let rows = self.suspension.wheel_count().min(MAX_WHEELS);
         let same_model = configuration.contacts().len() == rows
             && configuration.contact_model == Some(self.contact);
+        // Find the contacts again, starting from the configuration's own: its stored normals
+        // may come from a tangent plane sampled up to `contact_tolerance_m` away (see
+        // `SettleOptions`), which would cost ~1e-6 of relative accuracy here.
         for (i, rim) in work.rim.iter_mut().enumerate().take(rows) {
             if let (true, Some(c)) = (same_model, configuration.contacts.get(i)) {
                 *rim = RimStart {
@@ -901,11 +918,18 @@ impl<S: Suspension> Settler<S> {
             }
         }
         let terrain: &dyn Terrain = &terrain;
+        // Rim searches to 1e-9 m (or the settle's tighter tolerance): the derivatives' accuracy
+        // is about the terrain curvature times the distance of the sampled normal from the
+        // exact contact.
+        let options = SettleOptions {
+            contact_tolerance_m: self.options.contact_tolerance_m.min(1e-9),
+            ..self.options
+        };
         work.evaluate(
             &self.suspension,
             terrain,
             self.contact,
-            &self.options,
+            &options,
             &pose,
             &state,
             &steering,

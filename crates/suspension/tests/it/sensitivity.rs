@@ -304,3 +304,32 @@ proptest! {
         );
     }
 }
+
+#[test]
+fn a_hand_made_configuration_gets_its_contacts_found_and_the_same_sensitivity() {
+    // Configuration::from_state carries no contacts (and the default pose, the origin): the
+    // sensitivity finds its contacts on the terrain first.
+    let terrain = Waves::oracle();
+    let mut settler = Settler::new(
+        RockerBogie::rocky7(),
+        ContactModel::Disc,
+        SettleOptions::default(),
+    );
+    let c = settler
+        .settle(&terrain, PlanarPose::default(), None, &[])
+        .unwrap();
+    let stored = settler.sensitivity(&terrain, &c, &[]).unwrap();
+    let hand_made = Configuration::from_state(c.z, c.roll, c.pitch, c.joints()).unwrap();
+    assert!(hand_made.contacts().is_empty());
+    let found = settler.sensitivity(&terrain, &hand_made, &[]).unwrap();
+    assert!(found.max_residual <= 1e-9);
+    for (a, b) in [
+        (stored.x, found.x),
+        (stored.y, found.y),
+        (stored.yaw, found.yaw),
+    ] {
+        for (u, v) in a.unknowns().zip(b.unknowns()) {
+            assert!((u - v).abs() < 1e-8, "{u} vs {v}");
+        }
+    }
+}
