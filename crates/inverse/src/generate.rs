@@ -11,6 +11,7 @@ use roughtraj_terrain::{Plane, Terrain};
 
 use crate::goal::{Component, Constraints, Goal, TerminalError, Tolerances};
 use crate::guess::flat_guess;
+use crate::planar::FlatModel;
 use crate::problem::{KnownEvaluation, TrajectoryProblem};
 
 /// How the commanded speed profile is parameterised in the 3D solve.
@@ -86,14 +87,19 @@ pub struct GeneratorOptions {
     pub flat_only: bool,
     /// How the 3D solve obtains its Jacobians.
     pub jacobian: JacobianStrategy,
+    /// The model of the flat (2D) solve: the flat simulator, or the closed-form flat model
+    /// (continuous time, analytic Jacobian; see [`crate::planar`]).
+    pub flat_model: FlatModel,
 }
 
 impl GeneratorOptions {
-    /// The defaults with the fast, exact flat model (RK4, 20 cm steps) for planar-only use.
+    /// The defaults with the fast, exact flat model for planar-only use: the flat solve on the
+    /// closed-form model, and flat trajectories recorded by RK4 with 20 cm steps.
     pub fn fast_flat() -> Self {
         Self {
             flat_integrator: Some(Integrator::Rk4),
             flat_max_step_m: Some(0.2),
+            flat_model: FlatModel::ClosedForm,
             ..Self::default()
         }
     }
@@ -115,6 +121,7 @@ impl Default for GeneratorOptions {
             flat_max_step_m: None,
             flat_only: false,
             jacobian: JacobianStrategy::default(),
+            flat_model: FlatModel::default(),
         }
     }
 }
@@ -251,6 +258,12 @@ pub enum InverseError {
         stage: &'static str,
         /// The solver's message.
         message: String,
+    },
+    /// The closed-form flat model could not evaluate the flat solve's initial point.
+    #[error("the flat solve could not start on the closed-form flat model: {source}")]
+    FlatModel {
+        /// The model's error.
+        source: crate::planar::PlanarError,
     },
     /// The solve ran but did not converge: the best iterate is attached.
     #[error(
@@ -394,6 +407,15 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             *t *= o.flat_tolerance_factor;
         }
         let (fd, iters) = (o.flat_fd_effect, o.max_flat_iterations);
+        if o.flat_model == FlatModel::ClosedForm {
+            return crate::planar::solve_flat_stage(
+                goal,
+                &components,
+                &tolerances,
+                controls,
+                iters,
+            );
+        }
         let (stage, _) = newton_stage(
             "flat",
             &mut self.flat,

@@ -70,6 +70,7 @@
 mod generate;
 mod goal;
 mod guess;
+pub mod planar;
 mod problem;
 
 pub use generate::{
@@ -78,6 +79,7 @@ pub use generate::{
 };
 pub use goal::{Component, Constraints, Goal, TerminalError, Tolerances};
 pub use guess::{FlatGuess, arc_length_heuristic, flat_guess};
+pub use planar::FlatModel;
 pub use roughtraj_newton::Termination;
 
 pub use roughtraj_forward as forward;

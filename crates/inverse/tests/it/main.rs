@@ -2,6 +2,7 @@
 //! goals on rough terrain, and failures that must be typed errors.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod closed_form;
 mod common;
 mod crater;
 mod failures;
