@@ -1,14 +1,20 @@
 //! The planar (flat, ideal-actuator) solver on the standard target grid: start at the origin at
 //! 1 m/s, goals x ∈ {5, 10, …, 30} m × y ∈ {−10, −5, 0, 5, 10} m × yaw ∈ {−60°, −30°, 0°, 30°,
 //! 60°}, v_f = 1 m/s, ω_f = 0; `Generator::solve_flat` from the closed-form guess.
+//!
+//! [`profile`] solves the grid on one thread with either flat model ([`FlatModel`]) and reports
+//! the median time per solve (`experiment profile-planar [closed-form|simulated] [REPEATS]`, also
+//! the command to run under callgrind).
 
 use std::time::Instant;
 
 use roughtraj_actuator::Actuation;
-use roughtraj_inverse::{Generator, Goal};
+use roughtraj_forward::SimOptions;
+use roughtraj_inverse::{FlatModel, Generator, GeneratorOptions, Goal, InverseError};
 use roughtraj_suspension::RockerBogie;
 
-use crate::setup::origin;
+use crate::setup::{origin, rocky7_settler};
+use crate::stats::Quantiles;
 
 /// The 150 goals of the standard grid, x-major.
 pub fn grid() -> Vec<Goal> {
@@ -97,6 +103,53 @@ pub fn solve(generator: &mut Generator<RockerBogie, Actuation>, goal: &Goal) -> 
     out
 }
 
+/// A planar-only Rocky 7 generator ([`GeneratorOptions::fast_flat`]) whose flat solve runs on
+/// `model` (the flat simulator then integrates by RK4 with 20 cm steps).
+pub fn generator(model: FlatModel) -> Result<Generator<RockerBogie, Actuation>, InverseError> {
+    Generator::new(
+        rocky7_settler(),
+        Actuation::rocky7_ideal(),
+        SimOptions::default(),
+        GeneratorOptions {
+            flat_model: model,
+            ..GeneratorOptions::fast_flat()
+        },
+    )
+}
+
+/// The grid solved `repeats` times on one thread.
+#[derive(Debug, Clone)]
+pub struct PlanarProfile {
+    /// Solves run (150 × repeats).
+    pub solves: usize,
+    /// Of those, converged.
+    pub converged: usize,
+    /// Wall time per solve, s.
+    pub time_s: Option<Quantiles>,
+    /// Newton iterations per converged solve.
+    pub iterations: Option<Quantiles>,
+    /// Model evaluations per converged solve.
+    pub simulations: Option<Quantiles>,
+}
+
+/// Solves the grid `repeats` times (at least once) with the flat solve on `model`.
+pub fn profile(model: FlatModel, repeats: usize) -> Result<PlanarProfile, InverseError> {
+    let mut generator = generator(model)?;
+    let goals = grid();
+    let mut trials = Vec::with_capacity(goals.len() * repeats.max(1));
+    for _ in 0..repeats.max(1) {
+        trials.extend(goals.iter().map(|g| solve(&mut generator, g)));
+    }
+    let converged: Vec<&PlanarTrial> = trials.iter().filter(|t| t.converged).collect();
+    Ok(PlanarProfile {
+        solves: trials.len(),
+        converged: converged.len(),
+        time_s: Quantiles::of(trials.iter().map(|t| t.time_s)),
+        iterations: Quantiles::of(converged.iter().map(|t| t.iterations as f64)),
+        simulations: Quantiles::of(converged.iter().map(|t| t.simulations as f64)),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -108,5 +161,11 @@ mod tests {
             assert!(a.yaw.abs() <= 60f64.to_radians() + 1e-12 && a.omega == 0.0 && a.v == 1.0);
             assert!(g[i + 1..].iter().all(|b| b != a));
         }
+    }
+
+    #[test]
+    fn the_closed_form_flat_model_solves_the_whole_grid() {
+        let p = super::profile(roughtraj_inverse::FlatModel::ClosedForm, 1).unwrap();
+        assert_eq!((p.solves, p.converged), (150, 150));
     }
 }

@@ -48,7 +48,7 @@ pub enum ExperimentError {
     },
     /// A command-line argument is malformed.
     #[error(
-        "{0}\n\nusage: experiment [--quick] [--seed N] [--trials N] [--levels A,B,..] [--jacobian finite-difference|broyden|surrogate] [--out DIR] [--report FILE] | experiment [--jacobian S] profile-crater [REPEATS]"
+        "{0}\n\nusage: experiment [--quick] [--seed N] [--trials N] [--levels A,B,..] [--jacobian finite-difference|broyden|surrogate] [--out DIR] [--report FILE] | experiment [--jacobian S] profile-crater [REPEATS] | experiment profile-planar [closed-form|simulated] [REPEATS]"
     )]
     Usage(String),
 }
@@ -155,7 +155,8 @@ impl ActuatorVariant {
 }
 
 /// A Rocky 7 generator for planar-only solves: [`GeneratorOptions::fast_flat`] (the flat
-/// model integrated by RK4 with 20 cm steps), otherwise as [`rocky7_generator`].
+/// solve on the closed-form flat model; flat trajectories recorded by RK4 with 20 cm steps),
+/// otherwise as [`rocky7_generator`].
 pub fn rocky7_planar_generator() -> Result<Generator<RockerBogie, Actuation>, InverseError> {
     Generator::new(
         rocky7_settler(),

@@ -1,6 +1,7 @@
 //! `cargo xtask experiment [--quick]`: runs the paper's experiments and writes `docs/results/`
 //! and `docs/results.md`. `experiment profile-crater [REPEATS]` runs only the §6.1 crater solve
-//! (ideal actuators), for profilers such as callgrind.
+//! (ideal actuators), for profilers such as callgrind; `experiment profile-planar
+//! [closed-form|simulated] [REPEATS]` solves only the 150-goal planar grid on one thread.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 use std::path::PathBuf;
@@ -65,6 +66,36 @@ fn main_inner() -> Result<(), ExperimentError> {
                     r.simulations,
                     r.final_error_m,
                     1e3 * r.time_s.median
+                );
+                return Ok(());
+            }
+            "profile-planar" => {
+                let (mut model, mut repeats) = (roughtraj_inverse::FlatModel::ClosedForm, 1);
+                for a in args.by_ref() {
+                    match a.as_str() {
+                        "closed-form" => model = roughtraj_inverse::FlatModel::ClosedForm,
+                        "simulated" => model = roughtraj_inverse::FlatModel::Simulated,
+                        r => repeats = parse("profile-planar", Some(r.to_string()))?,
+                    }
+                }
+                let p = roughtraj_benches::planar::profile(model, repeats)?;
+                let q = |q: Option<roughtraj_benches::stats::Quantiles>, scale: f64| {
+                    q.map_or("-".to_string(), |q| {
+                        format!(
+                            "{:.1} / {:.1} / {:.1}",
+                            scale * q.median,
+                            scale * q.p90,
+                            scale * q.max
+                        )
+                    })
+                };
+                println!(
+                    "planar grid ({model:?}): {}/{} converged; per solve median / p90 / max: {} us, {} iterations, {} evaluations",
+                    p.converged,
+                    p.solves,
+                    q(p.time_s, 1e6),
+                    q(p.iterations, 1.0),
+                    q(p.simulations, 1.0)
                 );
                 return Ok(());
             }

@@ -391,7 +391,14 @@ impl Commands {
                 // |v(c)| = 0: |v| ≤ grow, reported against a reference speed of 1
                 grow.max(f64::MIN_POSITIVE).ln()
             };
-            best = best.min(el.log_factor + im + growth);
+            // the table is in increasing ρ and the log bound is convex in ρ (−32 ln ρ against
+            // convex powers of a, b; only the rare log branches of `growth` are not): stop once
+            // it rises — any ρ gives a valid bound, this only picks a good one
+            let log_bound = el.log_factor + im + growth;
+            if log_bound > best {
+                break;
+            }
+            best = log_bound;
         }
         (best, if v0 > 0.0 { v0 } else { 1.0 })
     }

@@ -318,6 +318,7 @@ fn the_closed_form_flat_solve_converges_on_the_whole_grid_and_its_answers_hold_i
     let start = origin(1.0);
     let mut failures = Vec::new();
     let mut max_iterations = 0;
+    let mut panels = [0usize; 4];
     for x in [5.0, 10.0, 15.0, 20.0, 25.0, 30.0] {
         for y in [-10.0, -5.0, 0.0, 5.0, 10.0] {
             for yaw_deg in [-60.0_f64, -30.0, 0.0, 30.0, 60.0] {
@@ -336,6 +337,8 @@ fn the_closed_form_flat_solve_converges_on_the_whole_grid_and_its_answers_hold_i
                     }
                 };
                 max_iterations = max_iterations.max(stage.iterations);
+                let end = PlanarModel::default().terminal(&stage.controls).unwrap();
+                panels[end.panels.min(4) - 1] += 1;
                 // the same fields as the simulated flat stage
                 assert_eq!(stage.history.len(), stage.iterations + 1);
                 assert_eq!(stage.history[0].iteration, 0);
@@ -363,6 +366,11 @@ fn the_closed_form_flat_solve_converges_on_the_whole_grid_and_its_answers_hold_i
         failures.len()
     );
     assert!(max_iterations <= 8, "max iterations {max_iterations}");
+    // the solutions need 1–3 panels of 16 nodes (counts of 1, 2, 3, ≥ 4 panels)
+    assert_eq!(panels[3], 0, "panels {panels:?}");
+    eprintln!(
+        "grid solutions by panel count (1, 2, 3, >= 4): {panels:?}; max iterations {max_iterations}"
+    );
 }
 
 #[test]

@@ -129,11 +129,12 @@ fn fast_flat_model_solves_the_same_problem_to_within_the_euler_error() {
     let a = fast.solve_flat(&origin(1.0), &goal).unwrap();
     let b = default.solve_flat(&origin(1.0), &goal).unwrap();
     assert!(a.converged() && b.converged());
-    // the RK4 model takes ~8× fewer steps (20 cm vs 2.5 cm)
+    // fast_flat solves on the closed-form model; its flat simulator (for recordings) takes
+    // RK4 steps ~8× longer than the default's (20 cm vs 2.5 cm)
     let n_fast = fast.flat_simulator().step_count(&a.controls).unwrap();
     let n_default = default.flat_simulator().step_count(&b.controls).unwrap();
     assert!(n_default >= 7 * n_fast, "{n_default} vs {n_fast}");
-    // the RK4 answer driven by the Euler model misses by Euler's O(ds) error only
+    // the exact answer driven by the Euler model misses by Euler's O(ds) error only
     let end = default
         .flat_simulator()
         .simulate_terminal(
