@@ -385,13 +385,13 @@ pub fn markdown(r: &Results) -> String {
     let _ = writeln!(
         s,
         "Start at the origin at 1 m/s; goals x ∈ {{5, 10, …, 30}} m × y ∈ {{−10, −5, 0, 5, 10}} m × yaw ∈ {{−60°, −30°, 0°, 30°, 60°}}, \
-         v_f = 1 m/s, ω_f = 0; flat terrain, ideal actuators, `Generator::solve_flat` from the closed-form guess, flat model integrated by RK4 with 20 cm steps (`GeneratorOptions::fast_flat`) (flat tolerances \
+         v_f = 1 m/s, ω_f = 0; flat terrain, ideal actuators, `Generator::solve_flat` from the closed-form guess, flat solve on the closed-form flat model (`GeneratorOptions::fast_flat`: continuous time, Gauss–Legendre quadrature, analytic Jacobian) (flat tolerances \
          are 0.1× the 3D ones: 0.1 mm, 0.001 rad). A widely used interpreted implementation converges on 139 of these 150 from \
          its default guess.\n"
     );
     let _ = writeln!(
         s,
-        "| goals | converged | iterations median / p90 / max | simulations median / p90 / max | final position error (mm) median / p90 / max | time (ms) median / p90 / max |"
+        "| goals | converged | iterations median / p90 / max | simulations median / p90 / max | final position error (mm) median / p90 / max | time (µs) median / p90 / max |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     let _ = writeln!(
@@ -402,7 +402,7 @@ pub fn markdown(r: &Results) -> String {
         q3(&it, 1.0, 0),
         q3(&sims, 1.0, 0),
         q3(&err, 1e3, 4),
-        q3(&tm, 1.0, 2)
+        q3(&tm, 1e3, 1)
     );
     let failed: Vec<String> = r
         .planar
