@@ -37,7 +37,9 @@
 //! Initialisation chain: a closed-form guess from the goal geometry ([`flat_guess`]) → the flat,
 //! ideal-actuator (2D) solve → the full 3D solve seeded from the 2D answer. The result also
 //! reports where the 2D answer would have taken the vehicle on the real terrain ([`FlatMiss`]),
-//! the paper's headline number.
+//! the paper's headline number. The flat solve runs on the flat simulator by default, or with
+//! [`FlatModel::ClosedForm`] (the default of `GeneratorOptions::fast_flat`) on the closed-form
+//! flat model of [`planar`]: continuous time, Gauss–Legendre quadrature, analytic Jacobian.
 //!
 //! Converged means every constrained terminal component within its tolerance (defaults 1 mm,
 //! 1 mm, 0.01 rad, 0.01 rad/s).

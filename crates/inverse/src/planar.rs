@@ -438,7 +438,7 @@ struct Moments {
 /// ```
 /// use roughtraj_forward::PolynomialControls;
 /// use roughtraj_inverse::planar::PlanarModel;
-/// // A constant turn at 0.25 rad/s and 1 m/s for π s: a quarter of a circle of radius 4 m...
+/// // A constant turn at 0.25 rad/s and 1 m/s for 2π s: a quarter of a circle of radius 4 m.
 /// let turn = PolynomialControls::cubic_to_speed(1.0, 0.25, 1.0, [0.0; 3], 2.0 * std::f64::consts::PI)
 ///     .unwrap();
 /// let end = PlanarModel::default().terminal(&turn).unwrap();
