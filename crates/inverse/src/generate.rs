@@ -11,6 +11,7 @@ use roughtraj_terrain::{Plane, Terrain};
 
 use crate::goal::{Component, Constraints, Goal, TerminalError, Tolerances};
 use crate::guess::flat_guess;
+use crate::planar::FlatModel;
 use crate::problem::{KnownEvaluation, TrajectoryProblem};
 
 /// How the commanded speed profile is parameterised in the 3D solve.
@@ -92,14 +93,19 @@ pub struct GeneratorOptions {
     /// Make an integration-error estimate above the tolerances an error
     /// ([`InverseError::IntegrationError`]) instead of a flag on the solution.
     pub reject_integration_error: bool,
+    /// The model of the flat (2D) solve: the flat simulator, or the closed-form flat model
+    /// (continuous time, analytic Jacobian; see [`crate::planar`]).
+    pub flat_model: FlatModel,
 }
 
 impl GeneratorOptions {
-    /// The defaults with the fast, exact flat model (RK4, 20 cm steps) for planar-only use.
+    /// The defaults with the fast, exact flat model for planar-only use: the flat solve on the
+    /// closed-form model, and flat trajectories recorded by RK4 with 20 cm steps.
     pub fn fast_flat() -> Self {
         Self {
             flat_integrator: Some(Integrator::Rk4),
             flat_max_step_m: Some(0.2),
+            flat_model: FlatModel::ClosedForm,
             ..Self::default()
         }
     }
@@ -123,6 +129,7 @@ impl Default for GeneratorOptions {
             jacobian: JacobianStrategy::default(),
             check_integration: true,
             reject_integration_error: false,
+            flat_model: FlatModel::default(),
         }
     }
 }
@@ -298,6 +305,12 @@ pub enum InverseError {
         /// The solution.
         solution: Box<Solution>,
     },
+    /// The closed-form flat model could not evaluate the flat solve's initial point.
+    #[error("the flat solve could not start on the closed-form flat model: {source}")]
+    FlatModel {
+        /// The model's error.
+        source: crate::planar::PlanarError,
+    },
     /// The solve ran but did not converge: the best iterate is attached.
     #[error(
         "the {stage} solve did not converge ({termination:?} after {iterations} iterations); best terminal error: x {:.4} m, y {:.4} m, yaw {:.4} rad, omega {:.4} rad/s, v {:.4} m/s",
@@ -440,6 +453,15 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             *t *= o.flat_tolerance_factor;
         }
         let (fd, iters) = (o.flat_fd_effect, o.max_flat_iterations);
+        if o.flat_model == FlatModel::ClosedForm {
+            return crate::planar::solve_flat_stage(
+                goal,
+                &components,
+                &tolerances,
+                controls,
+                iters,
+            );
+        }
         let (stage, _) = newton_stage(
             "flat",
             &mut self.flat,
