@@ -1,0 +1,16 @@
+from ._roughtraj import (
+    NotConvergedError as NotConvergedError,
+    Plan as Plan,
+    PlanBatch as PlanBatch,
+    Planner as Planner,
+    RoughtrajInputError as RoughtrajInputError,
+    RoughtrajPlanError as RoughtrajPlanError,
+    Scenario as Scenario,
+    SettleBatch as SettleBatch,
+    Terrain as Terrain,
+    Vehicle as Vehicle,
+    __version__ as __version__,
+    settle as settle,
+)
+
+__all__: list[str]

@@ -1,0 +1,131 @@
+//! `roughtraj.Vehicle`: a vehicle spec (the scenario file's `[vehicle]` table) and its model.
+
+use std::path::PathBuf;
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use roughtraj::{Vehicle, VehicleSpec};
+
+use crate::convert::{from_py, input_error, to_py};
+
+/// A vehicle: suspension, contact model, actuator dynamics and slip, simulation settings.
+///
+/// `Vehicle.preset("rocky7", contact="disc", actuation={...})` or `Vehicle.from_file(path)`
+/// (a TOML/JSON file holding a scenario's `[vehicle]` table). Immutable and picklable.
+#[pyclass(frozen, module = "roughtraj._roughtraj", name = "Vehicle")]
+#[derive(Debug, Clone)]
+pub struct PyVehicle {
+    pub(crate) spec: VehicleSpec,
+    pub(crate) vehicle: Vehicle,
+}
+
+impl PyVehicle {
+    pub(crate) fn from_vehicle_spec(spec: VehicleSpec) -> PyResult<Self> {
+        let vehicle = spec
+            .build()
+            .map_err(|e| input_error(format!("vehicle: {e}")))?;
+        if let Err(e) = vehicle.simulation.validate() {
+            return Err(input_error(format!("vehicle.simulation: {e}")));
+        }
+        Ok(Self { spec, vehicle })
+    }
+
+    /// Rocky 7 with the defaults.
+    pub fn rocky7() -> PyResult<Self> {
+        Self::from_vehicle_spec(VehicleSpec::default())
+    }
+}
+
+#[pymethods]
+impl PyVehicle {
+    /// A preset vehicle (`"rocky7"`: JPL's Rocky 7 rocker-bogie rover), with any field of the
+    /// scenario file's `[vehicle]` table as a keyword: `contact` (`"disc"` or `"vertical"`),
+    /// `actuation` (a dict: `drive_tau_s`, `steer_tau_s`, `slip`, ...), `simulation`, `settle`.
+    #[staticmethod]
+    #[pyo3(signature = (name = "rocky7", **fields))]
+    fn preset(py: Python<'_>, name: &str, fields: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let spec = PyDict::new(py);
+        spec.set_item("preset", name)?;
+        if let Some(f) = fields {
+            spec.update(f.as_mapping())?;
+        }
+        Self::from_spec(spec.as_any())
+    }
+
+    /// A vehicle from a spec dict (the scenario file's `[vehicle]` table).
+    #[staticmethod]
+    fn from_spec(spec: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Self::from_vehicle_spec(from_py(spec, "vehicle spec")?)
+    }
+
+    /// A vehicle from a `.toml` or `.json` file holding a `[vehicle]` table's fields.
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            input_error(format!("cannot read vehicle file {}: {e}", path.display()))
+        })?;
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let spec: VehicleSpec = match ext.as_deref() {
+            Some("toml") => toml::from_str(&text)
+                .map_err(|e| input_error(format!("{}: {e}", path.display())))?,
+            Some("json") => serde_json::from_str(&text)
+                .map_err(|e| input_error(format!("{}: {e}", path.display())))?,
+            _ => {
+                return Err(input_error(format!(
+                    "{}: unknown vehicle file format; use a .toml or .json file",
+                    path.display()
+                )));
+            }
+        };
+        Self::from_vehicle_spec(spec)
+    }
+
+    /// The vehicle's name (`"rocky7"`).
+    #[getter]
+    fn name(&self) -> String {
+        self.vehicle.name.clone()
+    }
+
+    /// The spec dict (every field, defaults filled in).
+    #[getter]
+    fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.spec)
+    }
+
+    /// Names of the suspension joints, in the order of the joint columns.
+    #[getter]
+    fn joint_names(&self) -> Vec<&'static str> {
+        self.vehicle.suspension.joint_names().to_vec()
+    }
+
+    /// Names of the wheels, in the order of the contact columns.
+    #[getter]
+    fn wheel_names(&self) -> Vec<&'static str> {
+        self.vehicle.suspension.wheel_names().to_vec()
+    }
+
+    fn __repr__(&self) -> String {
+        let contact = serde_json::to_value(self.spec.contact)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        let actuation = if self.spec.actuation.is_some() {
+            "with actuator dynamics"
+        } else {
+            "ideal actuators"
+        };
+        format!(
+            "Vehicle({:?}, contact={contact:?}, {actuation})",
+            self.vehicle.name
+        )
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let ctor = py.get_type::<PyVehicle>().getattr("from_spec")?;
+        let args = PyTuple::new(py, [to_py(py, &self.spec)?])?;
+        PyTuple::new(py, [ctor, args.into_any()])
+    }
+}
