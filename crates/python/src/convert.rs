@@ -86,8 +86,8 @@ pub struct Array {
     pub shape: Vec<usize>,
 }
 
-/// Reads any array-like of real numbers (float16/32/64, integers; any memory layout or byte
-/// order) as float64. Widening to float64 is exact; complex, boolean, object and string arrays
+/// Reads any array-like of real numbers (float16/32/64, integers; any memory layout, alignment
+/// or byte order) as float64. Widening to float64 is exact; complex, boolean, object and string arrays
 /// are refused with a `RoughtrajInputError` naming `name`.
 pub fn real_array(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Array> {
     let np = value.py().import("numpy")?;
@@ -105,7 +105,11 @@ pub fn real_array(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Array> {
             dtype.str()?
         )));
     }
-    let array = np.call_method1("ascontiguousarray", (array, "float64"))?;
+    // C order, native float64 and aligned (arrays unpickled from a network buffer may not be).
+    let kwargs = PyDict::new(value.py());
+    kwargs.set_item("dtype", "float64")?;
+    kwargs.set_item("requirements", ["C", "A"])?;
+    let array = np.call_method("require", (array,), Some(&kwargs))?;
     let array = array
         .cast_into::<numpy::PyArrayDyn<f64>>()
         .map_err(|e| input_error(format!("`{name}`: {e}")))?;

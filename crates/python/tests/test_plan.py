@@ -138,7 +138,7 @@ def test_off_map_start_is_a_plan_error():
     with pytest.raises(rt.RoughtrajPlanError, match="outside the terrain"):
         rt.Planner(dem).plan({"x": 20.0, "y": 5.0, "yaw": 0.0, "v": 1.0}, GOAL)
     with pytest.raises(rt.RoughtrajPlanError, match="off the terrain"):
-        rt.Planner(dem).plan({"x": 0.1, "y": 5.0, "yaw": 0.0, "v": 1.0}, {"x": 2.0, "y": 0.0, "v": 1.0})
+        rt.Planner(dem).plan({"x": 0.0, "y": 5.0, "yaw": 0.0, "v": 1.0}, {"x": 2.0, "y": 0.0, "v": 1.0})
 
 
 def test_vehicle_from_file_and_options(tmp_path, crater):

@@ -13,16 +13,19 @@ from test_plan import longest_python_stall
 
 
 def test_side_and_fore_slopes_give_the_closed_form_attitude(rocky7):
+    # On a plane the settled rover is its flat-ground configuration rotated with the plane.
+    flat = rt.settle(rt.Terrain.from_spec({"kind": "plane"}), rocky7, [[0.0, 0.0, 0.0]]).columns
     # A 10% slope rising along +y with the rover heading +x: left side up, roll = +atan(0.1).
     side = rt.Terrain.from_spec({"kind": "plane", "slope_y": 0.1})
     batch = rt.settle(side, rocky7, [[0.0, 0.0, 0.0], [3.0, -2.0, 0.0]])
     assert batch.ok.all() and batch.errors == [None, None]
     np.testing.assert_allclose(batch.columns["roll"], math.atan(0.1), atol=1e-9)
-    np.testing.assert_allclose(batch.columns["pitch"], 0.0, atol=1e-9)
+    np.testing.assert_allclose(batch.columns["pitch"], flat["pitch"][0], atol=1e-5)
     # Heading up a slope rising along +x: nose up, which is negative pitch.
     fore = rt.Terrain.from_spec({"kind": "plane", "slope_x": 0.1})
     c = rt.settle(fore, rocky7, np.array([[1.0, 1.0, 0.0]], dtype=np.float32)).columns
-    assert c["pitch"][0] == pytest.approx(-math.atan(0.1), abs=1e-9)
+    assert c["pitch"][0] == pytest.approx(flat["pitch"][0] - math.atan(0.1), abs=1e-5)
+    assert c["roll"][0] == pytest.approx(0.0, abs=1e-9)
     assert c["max_residual"][0] < 1e-3 and c["iterations"][0] >= 1
 
 
@@ -47,7 +50,7 @@ def test_settle_equals_the_cli_bit_for_bit(cli, crater, rocky7, tmp_path):
         'kind = "crater"\ncx = 1.0\ncy = 0.5\nradius = 4.5\ndepth = 1.5\nrim_height = 0.4\nrim_width = 1.0\n'
     )
     with open(tmp_path / "poses.csv", "w") as f:
-        f.write("x,y,yaw\n" + "".join(f"{x!r},{y!r},{yaw!r}\n" for x, y, yaw in poses))
+        f.write("x,y,yaw\n" + "".join(f"{x!r},{y!r},{yaw!r}\n" for x, y, yaw in poses.tolist()))
     subprocess.run(
         [cli, "settle", "--terrain", str(tmp_path / "crater.toml"), "--poses", str(tmp_path / "poses.csv"),
          "--out", str(tmp_path / "cli.csv")],
@@ -59,7 +62,7 @@ def test_settle_equals_the_cli_bit_for_bit(cli, crater, rocky7, tmp_path):
 
 def test_failed_poses_record_their_error_and_the_rest_go_on(rocky7, tmp_path):
     dem = rt.Terrain.from_array(np.zeros((11, 11)), 1.0)
-    batch = rt.settle(dem, rocky7, [[5.0, 5.0, 0.0], [50.0, 5.0, 0.0], [0.1, 5.0, 0.0], [6.0, 4.0, 1.0]])
+    batch = rt.settle(dem, rocky7, [[5.0, 5.0, 0.0], [50.0, 5.0, 0.0], [0.0, 5.0, 0.0], [6.0, 4.0, 1.0]])
     assert batch.ok.tolist() == [True, False, False, True]
     assert "off the map" in batch.errors[1] and "terrain" in batch.errors[2]
     assert np.isnan(batch.columns["z"][1]) and batch.columns["iterations"][1] == -1

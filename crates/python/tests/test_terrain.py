@@ -87,6 +87,12 @@ def test_float32_int_and_non_contiguous_heights_are_read_exactly():
     for variant in (np.asfortranarray(heights), np.repeat(heights, 2, axis=1)[:, ::2], heights.astype(">f8")):
         t = rt.Terrain.from_array(variant, d, origin)
         assert t.sample(xs, ys).tobytes() == rt.Terrain.from_array(heights, d, origin).sample(xs, ys).tobytes()
+    # A misaligned buffer (as unpickled from a network frame): offset by one byte.
+    raw = b"\0" + heights.tobytes()
+    misaligned = np.frombuffer(raw, dtype=np.float64, offset=1).reshape(heights.shape)
+    assert not misaligned.flags.aligned
+    t = rt.Terrain.from_array(misaligned, d, origin)
+    assert t.sample(xs, ys).tobytes() == rt.Terrain.from_array(heights, d, origin).sample(xs, ys).tobytes()
     ints = np.arange(24, dtype=np.int32).reshape(4, 6)
     assert rt.Terrain.from_array(ints, 1.0).height(2.0, 1.0) == 8.0
 
@@ -143,11 +149,12 @@ def test_esri_file_equals_the_same_array(tmp_path):
 
 def test_spec_and_grid_files_from_the_examples():
     hills = rt.Terrain.from_file(EXAMPLES / "hills.asc")
-    grid = rt.Terrain.from_file(EXAMPLES / "grid.toml") if (EXAMPLES / "grid.toml").exists() else None
     assert hills.domain is not None
     x0, x1, y0, y1 = hills.domain
     assert math.isfinite(hills.height((x0 + x1) / 2, (y0 + y1) / 2))
-    assert grid is None or grid.domain is not None
+    # A terrain spec file naming a grid relative to itself.
+    spec = rt.Terrain.from_spec({"kind": "grid", "path": "hills.asc", "interpolation": "bilinear"}, EXAMPLES)
+    assert spec.domain == hills.domain
     with pytest.raises(rt.RoughtrajInputError, match="unknown format|.toml or .json"):
         rt.Terrain.from_file(EXAMPLES / "nothing.xyz")
     with pytest.raises(rt.RoughtrajInputError):

@@ -137,7 +137,7 @@ def _concat_plan_parts(parts: Sequence[dict[str, Any]], keep_samples: bool) -> B
     }
     comps = sorted({k for p in parts for k in p["terminal_error"]})
     out["terminal_error"] = {
-        k: np.concatenate([p["terminal_error"][k] for p in parts]) for k in comps
+        k: np.concatenate([p["terminal_error"].get(k, nan(p)) for p in parts]) for k in comps
     }
     if keep_samples:
         out["samples"] = [s for p in parts for s in p["samples"]]
