@@ -141,7 +141,7 @@ fn python() -> Result<(), String> {
         })?;
     }
     let ready = Command::new(&python)
-        .args(["-c", "import numpy, pytest, dask.distributed"])
+        .args(["-c", "import numpy, pytest, dask.distributed, matplotlib"])
         .status()
         .is_ok_and(|s| s.success())
         && bin.join("maturin").exists();

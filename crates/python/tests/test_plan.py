@@ -225,3 +225,15 @@ def test_plan_and_plan_many_release_the_gil(planner):
     assert stall < 0.5 * duration, (stall, duration)
     stall, duration = longest_python_stall(lambda: planner.plan_many(START, GOALS * 2, threads=1))
     assert stall < 0.5 * duration, (stall, duration)
+
+
+def test_plot_draws_both_solutions(demo, tmp_path):
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    ax = demo.plot()
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert "3D solution" in labels and "2D solution on this terrain" in labels
+    (x, y) = ax.get_lines()[0].get_data()
+    assert x.tobytes() == demo.samples["x"].tobytes() and y.tobytes() == demo.samples["y"].tobytes()
+    ax.figure.savefig(tmp_path / "plan.png")
+    assert (tmp_path / "plan.png").stat().st_size > 1000
