@@ -450,7 +450,7 @@ impl PyPlanner {
     /// Plans from `start` to `goal` and returns a `Plan`.
     ///
     /// `start`: dict `{x, y, yaw, v, omega}` (world frame; m, rad, m/s, rad/s) or a sequence
-    /// (x, y, yaw, v[, omega]); `goal`: the same, relative to the start (x ahead, y to the left,
+    /// `(x, y, yaw, v[, omega])`; `goal`: the same, relative to the start (x ahead, y to the left,
     /// yaw change, terminal v and omega). Raises `NotConvergedError` (its `plan` is the best
     /// iterate), `RoughtrajPlanError` (off the map, no guess) or `RoughtrajInputError`.
     fn plan(
@@ -493,7 +493,7 @@ impl PyPlanner {
     }
 
     /// Plans many problems in parallel (rayon, GIL released): `starts` and `goals` are lists of
-    /// dicts or (N, 4|5) arrays (x, y, yaw, v[, omega]); a single start or goal is broadcast.
+    /// dicts or (N, 4|5) arrays `(x, y, yaw, v[, omega])`; a single start or goal is broadcast.
     /// `threads`: None = one per core. Every item is solved independently (no warm start), so
     /// the results do not depend on the thread count or on how a batch is split. Returns a
     /// `PlanBatch`; a failed item records its error and the rest go on.

@@ -144,7 +144,7 @@ impl PyTerrain {
     }
 
     /// A DEM from a 2-D array `heights[row, col]` (metres; any real dtype, converted to
-    /// float64). Node (row, col) is at x = origin[0] + col·dx, y = origin[1] + row·dy with
+    /// float64). Node (row, col) is at `x = origin[0] + col·dx`, `y = origin[1] + row·dy` with
     /// `cellsize` = d or (dx, dy); `row_order="south_first"` (row 0 = south, like
     /// `np.meshgrid(xs, ys)`) or `"north_first"` (raster order: row 0 = north, origin still the
     /// south-west node). NaN heights, and heights equal to `nodata`, are no-data cells.
