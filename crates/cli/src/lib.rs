@@ -68,14 +68,14 @@ pub mod demo;
 pub mod error;
 #[doc(hidden)]
 pub mod fuzzing;
-pub mod output;
 pub mod lattice;
+pub mod output;
 pub mod plan;
 pub mod plot;
 pub mod settle;
 pub mod table;
-pub mod view;
 pub mod terrain_cmd;
+pub mod view;
 
 pub use cli::{Cli, Command};
 pub use error::CliError;
