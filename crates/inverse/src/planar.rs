@@ -46,7 +46,7 @@
 //! so the flat stage of `generate`) run Newton on this model with its analytic Jacobian — the
 //! same residuals (start frame, yaw wrapped), tolerances, trust limit and line search as the
 //! simulated flat model — on roughtraj-newton's fixed-size solver for the paper's 4×4 system
-//! and its dense solver otherwise. The returned [`Stage`](crate::Stage) has the same fields:
+//! and its dense solver otherwise. The returned [`Stage`] has the same fields:
 //! `simulations` counts model evaluations, `exact_jacobians` the analytic Jacobians.
 
 use std::sync::LazyLock;
@@ -159,7 +159,7 @@ impl PlanarEnd {
 }
 
 /// ∂(x, y, ψ, ω, v)(T)/∂p of the closed-form model, p in the order of
-/// [`Controls::params`](roughtraj_forward::Controls::params).
+/// [`Controls::params`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanarJacobian {
     rows: [[f64; MAX_PARAMS]; 5],
