@@ -77,24 +77,37 @@ fn plan_into_a_full_stdout_is_an_error_not_a_panic() {
 fn plan_json_into_a_closed_pipe_is_an_error_not_a_panic() {
     let dir = tmpdir("rel-pipe");
     let p = write(&dir, "s.toml", SLOPE);
-    let mut child = bin()
-        .args(["plan", s(&p), "--json"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Close the reading end before the solve finishes (as `| true` does).
-    drop(child.stdout.take());
-    let mut stderr = String::new();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
-    let status = child.wait().unwrap();
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    assert_eq!(status.code(), Some(1), "{stderr}");
+    // While other tests spawn processes in parallel, a sibling's fork can briefly hold a copy
+    // of the pipe's read end, so a fast plan may still write successfully (exit 0). Never a
+    // panic; and within a few attempts the closed pipe must be seen as exit code 1.
+    for _ in 0..8 {
+        let mut child = bin()
+            .args(["plan", s(&p), "--json"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Close the reading end before the solve finishes (as `| true` does).
+        drop(child.stdout.take());
+        let mut stderr = String::new();
+        child
+            .stderr
+            .take()
+            .unwrap()
+            .read_to_string(&mut stderr)
+            .unwrap();
+        let status = child.wait().unwrap();
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        match status.code() {
+            Some(1) => {
+                assert!(stderr.contains("cannot write"), "{stderr}");
+                return;
+            }
+            Some(0) => continue,
+            other => panic!("exit {other:?}: {stderr}"),
+        }
+    }
+    panic!("the closed pipe was never reported as an error in 8 attempts");
 }
 
 #[test]
