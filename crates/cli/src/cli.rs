@@ -260,6 +260,19 @@ pub struct SettleArgs {
     /// Output CSV (default: standard output).
     #[arg(long, value_name = "OUT.csv")]
     pub out: Option<PathBuf>,
+    /// Settle until every contact residual is at most M metres (default 1e-9).
+    #[arg(long, value_name = "M", value_parser = positive_length)]
+    pub tolerance: Option<f64>,
+}
+
+/// Parses a positive finite length in metres (`--tolerance`).
+fn positive_length(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!(
+            "`{text}` is not a positive finite length in metres (e.g. 1e-9)"
+        )),
+    }
 }
 
 /// The built-in demos.

@@ -462,10 +462,13 @@ pub fn run(args: &SettleArgs, limits: &ReadLimits) -> Result<(), CliError> {
         ContactArg::Disc => ContactModel::Disc,
         ContactArg::Vertical => ContactModel::Vertical,
     };
-    let vehicle = match args.vehicle {
+    let mut vehicle = match args.vehicle {
         VehicleArg::Rocky7 => Vehicle::rocky7(),
     }
     .with_contact(contact);
+    if let Some(tolerance_m) = args.tolerance {
+        vehicle.settle.tolerance_m = tolerance_m;
+    }
     let mut settler = vehicle.settler();
     let mut batch = Batch::new(&mut settler, terrain.as_ref());
     let mut reader = PoseReader::open(&args.poses, limits)?;

@@ -154,3 +154,42 @@ fn terrain_spec_with_unknown_field_names_the_file() {
         "{stderr}"
     );
 }
+
+#[test]
+fn settle_meets_its_default_and_given_tolerances_and_rejects_a_bad_one() {
+    let dir = tmpdir("settle-tolerance");
+    let poses = dir.join("poses.csv");
+    std::fs::write(&poses, "x,y,yaw\n2,2,0\n2.1,2.05,0.1\n4,3,1.5\n").unwrap();
+    let asc = workspace().join("examples/hills.asc");
+    for (tolerance, bound) in [(None, 1e-9), (Some("1e-11"), 1e-11)] {
+        let out = dir.join("out.csv");
+        let mut args = vec![
+            "settle",
+            "--terrain",
+            asc.to_str().unwrap(),
+            "--poses",
+            poses.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if let Some(t) = tolerance {
+            args.extend(["--tolerance", t]);
+        }
+        let (code, _, stderr) = outcome(&run(&args));
+        assert_eq!(code, 0, "{stderr}");
+        let table = Table::read(&out);
+        for r in 0..table.rows.len() {
+            assert!(table.num(r, "max_residual") <= bound, "{tolerance:?}");
+        }
+    }
+    let (code, _, stderr) = outcome(&run(&[
+        "settle",
+        "--terrain",
+        asc.to_str().unwrap(),
+        "--poses",
+        poses.to_str().unwrap(),
+        "--tolerance=0",
+    ]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("positive finite length"), "{stderr}");
+}
