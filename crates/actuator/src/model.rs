@@ -278,12 +278,7 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
             return Err(ActuatorError::InvalidTimeStep { dt_s: dt });
         }
         check_velocity(command)?;
-        if !(attitude.roll.is_finite() && attitude.pitch.is_finite()) {
-            return Err(ActuatorError::NonFiniteAttitude {
-                roll_rad: attitude.roll,
-                pitch_rad: attitude.pitch,
-            });
-        }
+        check_attitude(attitude)?;
         let keep = if self.no_slip {
             1.0
         } else {
@@ -369,12 +364,7 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
             // Without slip the reset state reproduces the reset velocity (up to rounding).
             return Ok(None);
         }
-        if !(attitude.roll.is_finite() && attitude.pitch.is_finite()) {
-            return Err(ActuatorError::NonFiniteAttitude {
-                roll_rad: attitude.roll,
-                pitch_rad: attitude.pitch,
-            });
-        }
+        check_attitude(attitude)?;
         let keep = self.keep_fraction(attitude)?;
         let (mut r1, mut r2) = (0.0, 0.0);
         for (w, state) in self.layout.wheels().iter().zip(self.wheels.iter_mut()) {
@@ -406,6 +396,16 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
             *o = w.steer.as_ref().map_or(0.0, Actuator::output);
         }
     }
+}
+
+fn check_attitude(attitude: Attitude) -> Result<(), ActuatorError> {
+    if !(attitude.roll.is_finite() && attitude.pitch.is_finite()) {
+        return Err(ActuatorError::NonFiniteAttitude {
+            roll_rad: attitude.roll,
+            pitch_rad: attitude.pitch,
+        });
+    }
+    Ok(())
 }
 
 fn check_velocity(v: BodyVelocity) -> Result<(), ActuatorError> {

@@ -172,6 +172,26 @@ pub struct Stage {
     pub history: Vec<IterationSummary>,
 }
 
+impl IterationSummary {
+    /// The residual indices of x and y when both are constrained (for `position_error_m`).
+    pub(crate) fn position_indices(components: &[Component]) -> Option<(usize, usize)> {
+        let ix = components.iter().position(|c| *c == Component::X)?;
+        let iy = components.iter().position(|c| *c == Component::Y)?;
+        Some((ix, iy))
+    }
+
+    /// The summary of one Newton iteration; `xy` from [`IterationSummary::position_indices`].
+    pub(crate) fn of(r: &IterationRecord<'_>, xy: Option<(usize, usize)>) -> Self {
+        Self {
+            iteration: r.iteration,
+            max_scaled_error: r.max_scaled_residual,
+            position_error_m: xy.map_or(0.0, |(ix, iy)| r.residuals[ix].hypot(r.residuals[iy])),
+            step_fraction: r.step_fraction,
+            simulations: r.residual_evaluations,
+        }
+    }
+}
+
 impl Stage {
     /// Whether every constrained component is within tolerance.
     pub fn converged(&self) -> bool {
@@ -873,22 +893,8 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
         problem = problem.recording();
     }
     let mut history: Vec<IterationSummary> = Vec::new();
-    let has_xy = components.contains(&Component::X) && components.contains(&Component::Y);
-    let ix = components.iter().position(|c| *c == Component::X);
-    let iy = components.iter().position(|c| *c == Component::Y);
-    let mut observer = |r: &IterationRecord<'_>| {
-        let position_error_m = match (has_xy, ix, iy) {
-            (true, Some(ix), Some(iy)) => r.residuals[ix].hypot(r.residuals[iy]),
-            _ => 0.0,
-        };
-        history.push(IterationSummary {
-            iteration: r.iteration,
-            max_scaled_error: r.max_scaled_residual,
-            position_error_m,
-            step_fraction: r.step_fraction,
-            simulations: r.residual_evaluations,
-        });
-    };
+    let xy = IterationSummary::position_indices(components);
+    let mut observer = |r: &IterationRecord<'_>| history.push(IterationSummary::of(r, xy));
     let mut solver =
         roughtraj_newton::Solver::new(n, m, options).map_err(|e| InverseError::Solver {
             stage,

@@ -779,23 +779,9 @@ pub(crate) fn solve_flat_stage(
         evaluations: 0,
         jacobians: 0,
     };
-    let has_xy = components.contains(&Component::X) && components.contains(&Component::Y);
-    let ix = components.iter().position(|c| *c == Component::X);
-    let iy = components.iter().position(|c| *c == Component::Y);
+    let xy = IterationSummary::position_indices(components);
     let mut history: Vec<IterationSummary> = Vec::with_capacity(8);
-    let observer = |r: &IterationRecord<'_>| {
-        let position_error_m = match (has_xy, ix, iy) {
-            (true, Some(ix), Some(iy)) => r.residuals[ix].hypot(r.residuals[iy]),
-            _ => 0.0,
-        };
-        history.push(IterationSummary {
-            iteration: r.iteration,
-            max_scaled_error: r.max_scaled_residual,
-            position_error_m,
-            step_fraction: r.step_fraction,
-            simulations: r.residual_evaluations,
-        });
-    };
+    let observer = |r: &IterationRecord<'_>| history.push(IterationSummary::of(r, xy));
     let solver_error = |e: roughtraj_newton::OptionsError| InverseError::Solver {
         stage: "flat",
         message: e.to_string(),

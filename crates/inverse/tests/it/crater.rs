@@ -1,23 +1,8 @@
 //! The paper's §6.1 experiment.
 
-use roughtraj_inverse::{Goal, Solution};
-use roughtraj_terrain::Crater;
+use roughtraj_inverse::Solution;
 
-use crate::common::{ideal, lag_and_slip, origin};
-
-/// The crater: radius 4.5 m centred 1.0 m ahead and 0.5 m left of the start, depth
-/// 1.5 m, rim height 0.4 m, rim width 1.0 m.
-fn crater() -> Crater {
-    Crater::new(1.0, 0.5, 4.5, 1.5, 0.4, 1.0).unwrap()
-}
-
-const GOAL: Goal = Goal {
-    x: 3.0,
-    y: 5.0,
-    yaw: 1.0,
-    v: 1.0,
-    omega: 0.0,
-};
+use crate::common::{CRATER_GOAL as GOAL, crater, ideal, lag_and_slip, origin};
 
 fn check_on_goal(solution: &Solution) {
     let e = solution.error();

@@ -3,23 +3,10 @@
 
 use roughtraj_actuator::{Actuation, Rocky7Actuation};
 use roughtraj_forward::{Controls, Integrator, SimOptions, Simulator, StartState};
-use roughtraj_inverse::{Generator, GeneratorOptions, Goal, InverseError, Solution};
+use roughtraj_inverse::{Generator, GeneratorOptions, InverseError, Solution};
 use roughtraj_suspension::{ContactModel, RockerBogie, SettleOptions, Settler};
-use roughtraj_terrain::Crater;
 
-use crate::common::origin;
-
-fn crater() -> Crater {
-    Crater::new(1.0, 0.5, 4.5, 1.5, 0.4, 1.0).unwrap()
-}
-
-const GOAL: Goal = Goal {
-    x: 3.0,
-    y: 5.0,
-    yaw: 1.0,
-    v: 1.0,
-    omega: 0.0,
-};
+use crate::common::{CRATER_GOAL as GOAL, crater, origin};
 
 fn settler() -> Settler<RockerBogie> {
     Settler::new(
