@@ -46,6 +46,14 @@ pub enum GeometryError {
         "the wheel centres are collinear seen from above; place at least three wheels on a triangle"
     )]
     Collinear,
+    /// A body or limit field has an invalid value.
+    #[error("{field} {reason}")]
+    Invalid {
+        /// Which field (e.g. `body.mass_kg`).
+        field: &'static str,
+        /// What it must be.
+        reason: &'static str,
+    },
 }
 
 /// Why the solver stopped without meeting the tolerance.

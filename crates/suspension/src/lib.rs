@@ -68,6 +68,7 @@
 
 mod contact;
 mod error;
+pub mod hazard;
 mod rigid;
 mod rocker_bogie;
 mod settle;
