@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use roughtraj_actuator::{Actuation, ActuatorError, Rocky7Actuation};
 use roughtraj_forward::SimOptions;
+use roughtraj_suspension::hazard::{BodyGeometry, HazardLimits};
 use roughtraj_suspension::{ContactModel, RockerBogie, SettleOptions, Settler, Suspension};
 
 /// A shared, type-erased suspension (cheap to clone into per-thread solvers).
@@ -24,6 +25,10 @@ pub struct Vehicle {
     pub actuation: Actuation,
     /// Forward simulation settings (integrator, step sizes).
     pub simulation: SimOptions,
+    /// Mass, centre of mass and collision boxes (for the hazard measures).
+    pub body: BodyGeometry,
+    /// Limits that make hazard measures violations.
+    pub limits: HazardLimits,
 }
 
 impl Vehicle {
@@ -38,6 +43,8 @@ impl Vehicle {
             settle: SettleOptions::default(),
             actuation: Actuation::rocky7_ideal(),
             simulation: SimOptions::default(),
+            body: BodyGeometry::rocky7(),
+            limits: HazardLimits::default(),
         }
     }
 
