@@ -52,7 +52,41 @@ pub trait Actuator: Clone + Send + Sync + std::fmt::Debug {
     fn is_memoryless(&self) -> bool {
         self.is_identity()
     }
+
+    /// Tangent (forward-mode derivative) support: the number of scalars of tangent state the
+    /// actuator carries per direction (0 for a stateless one), or None when it cannot
+    /// propagate derivatives. See [`Actuator::step_tangent`].
+    fn tangent_len(&self) -> Option<usize> {
+        None
+    }
+
+    /// [`Actuator::step_unchecked`] (the same output, bit for bit) that also propagates
+    /// derivatives along `command_dot.len()` directions: `dt_dot[d]` and `command_dot[d]` are
+    /// the derivatives of the step length and of the command along direction `d`, `state` the
+    /// tangent state (`tangent_len() × directions`, direction-major; zero after a reset, which
+    /// the caller does by filling it with 0), and the output's derivatives go to `out_dot`.
+    /// Where the model is not differentiable (a saturation or rate limit exactly at its bound)
+    /// the derivative is one-sided: that of the branch the step takes.
+    ///
+    /// # Errors
+    /// As [`Actuator::step_unchecked`]; [`ActuatorError::TangentsUnsupported`] by default.
+    fn step_tangent(
+        &mut self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) -> Result<f64, ActuatorError> {
+        let _ = (dt_s, command, dt_dot, command_dot, state, out_dot);
+        Err(ActuatorError::TangentsUnsupported)
+    }
 }
+
+/// Most derivative directions [`Actuator::step_tangent`] propagates at once (the forward
+/// model's free parameters).
+pub const MAX_DIRECTIONS: usize = 16;
 
 /// The shorter of two optional time constants.
 pub(crate) fn shorter(a: Option<f64>, b: Option<f64>) -> Option<f64> {
@@ -93,6 +127,22 @@ impl Ideal {
 }
 
 impl Actuator for Ideal {
+    fn tangent_len(&self) -> Option<usize> {
+        Some(0)
+    }
+    fn step_tangent(
+        &mut self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) -> Result<f64, ActuatorError> {
+        let _ = (dt_dot, state);
+        out_dot.copy_from_slice(command_dot);
+        self.step_unchecked(dt_s, command)
+    }
     fn reset(&mut self, value: f64) {
         self.output = value;
     }
@@ -210,6 +260,48 @@ impl FirstOrderLag {
 }
 
 impl Actuator for FirstOrderLag {
+    fn tangent_len(&self) -> Option<usize> {
+        Some(2)
+    }
+    fn step_tangent(
+        &mut self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) -> Result<f64, ActuatorError> {
+        // Pre-step state: y, and the ramp's start u₀ under linear hold.
+        let (y, u0) = (self.output, self.input);
+        let out = self.advance(dt_s, command);
+        let (g, ramp, tau) = (self.cached_gain, self.cached_ramp, self.tau_s);
+        for (d, (o, s)) in out_dot
+            .iter_mut()
+            .zip(state.chunks_exact_mut(2))
+            .enumerate()
+        {
+            let (hd, cd) = (dt_dot[d], command_dot[d]);
+            // g = 1 − e^(−dt/τ): ġ = e^(−dt/τ)·ḋt/τ; ρ = 1 − g·τ/dt: ρ̇ = −τ·ġ/dt + g·τ·ḋt/dt².
+            let g_dot = (1.0 - g) * hd / tau;
+            let (y_dot, u0_dot) = (s[0], s[1]);
+            let next = match self.hold {
+                Hold::Zero => y_dot + g * (cd - y_dot) + g_dot * (command - y),
+                Hold::Linear => {
+                    let ramp_dot = -tau * g_dot / dt_s + g * tau * hd / (dt_s * dt_s);
+                    y_dot
+                        + g * (u0_dot - y_dot)
+                        + ramp * (cd - u0_dot)
+                        + g_dot * (u0 - y)
+                        + ramp_dot * (command - u0)
+                }
+            };
+            s[0] = next;
+            s[1] = cd;
+            *o = next;
+        }
+        Ok(out)
+    }
     fn reset(&mut self, value: f64) {
         self.output = value;
         self.input = value;
@@ -491,6 +583,54 @@ impl Delay {
     }
 
     /// The delayed value: walk back from the newest sample accumulating ages.
+    /// The derivatives of the output of the step just taken (see [`Actuator::step_tangent`]):
+    /// the delayed sample's derivative, interpolated as the value was. The ages of the
+    /// retained samples are sums of step lengths; their derivatives are taken as the ages
+    /// times `dt_dot / dt_s`, i.e. every retained step scales with this one (true of the
+    /// forward model's equal steps, whose lengths all scale with the duration). An
+    /// interpolation weight f = (delay − age)/duration then moves by ḟ = −(ḋt/dt)·delay/duration.
+    fn delayed_tangent(&self, dt_s: f64, dt_dot: &[f64], state: &[f64], out_dot: &mut [f64]) {
+        let cap = self.samples.len();
+        let len = cap + 1;
+        let snap = Self::SNAP * dt_s;
+        let mut idx = self.head;
+        let mut age = 0.0;
+        // What the output is made of: slot a, or slot a + f·(slot b − slot a) (b = cap: the tail).
+        let mut pick: (usize, usize, f64, f64) = (cap, cap, 0.0, 0.0);
+        for k in 0..self.len {
+            let (duration, value) = self.samples[idx];
+            if (age - self.delay_s).abs() <= snap {
+                pick = (idx, idx, 0.0, 0.0);
+                break;
+            }
+            let older_age = age + duration;
+            let older_idx = if idx == 0 { cap - 1 } else { idx - 1 };
+            let (older_slot, older_value) = if k + 1 < self.len {
+                (older_idx, self.samples[older_idx].1)
+            } else {
+                (cap, self.tail_value)
+            };
+            if (older_age - self.delay_s).abs() <= snap {
+                pick = (older_slot, older_slot, 0.0, 0.0);
+                break;
+            }
+            if self.delay_s < older_age {
+                let f = (self.delay_s - age) / duration;
+                // ∂out/∂f = older − newer; ḟ per unit of ḋt/dt.
+                let f_rate = -(self.delay_s / duration) * (older_value - value);
+                pick = (idx, older_slot, f, f_rate);
+                break;
+            }
+            age = older_age;
+            idx = older_idx;
+        }
+        let (a, b, f, f_rate) = pick;
+        for (d, (o, s)) in out_dot.iter_mut().zip(state.chunks_exact(len)).enumerate() {
+            let sigma = dt_dot.get(d).copied().unwrap_or(0.0) / dt_s;
+            *o = s[a] + f * (s[b] - s[a]) + f_rate * sigma;
+        }
+    }
+
     #[cold]
     #[inline(never)]
     fn read(&self, dt_s: f64) -> Result<f64, ActuatorError> {
@@ -534,6 +674,37 @@ impl Delay {
 }
 
 impl Actuator for Delay {
+    fn tangent_len(&self) -> Option<usize> {
+        // One derivative per ring slot, and the tail's.
+        Some(self.samples.len() + 1)
+    }
+    fn step_tangent(
+        &mut self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) -> Result<f64, ActuatorError> {
+        let cap = self.samples.len();
+        let len = cap + 1;
+        let next = if self.head + 1 >= cap {
+            0
+        } else {
+            self.head + 1
+        };
+        let evicting = self.len == cap;
+        for (d, s) in state.chunks_exact_mut(len).enumerate() {
+            if evicting {
+                s[cap] = s[next];
+            }
+            s[next] = command_dot[d];
+        }
+        let out = self.advance(dt_s, command)?;
+        self.delayed_tangent(dt_s, dt_dot, state, out_dot);
+        Ok(out)
+    }
     fn reset(&mut self, value: f64) {
         self.head = self.samples.len() - 1;
         self.len = 0;
@@ -605,6 +776,81 @@ impl RateLimit {
     pub fn rate(&self) -> f64 {
         self.rate
     }
+
+    /// The derivatives of [`Actuator::step_unchecked`]'s output and rate from the state
+    /// before the step, branch by branch (tangent state: output, rate).
+    fn rate_limit_tangent(
+        &self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) {
+        let error = command - self.output;
+        let raw = error / dt_s;
+        let accel = self.max_accel.is_finite();
+        // Which bound binds, decided exactly as the step decides it.
+        let mut cap = self.max_rate;
+        let mut braking = None;
+        if accel {
+            let a_dt = self.max_accel * dt_s;
+            let q = error.abs() / (a_dt * dt_s);
+            let p = (((1.0 + 8.0 * q).sqrt() - 1.0) / 2.0).ceil().max(1.0);
+            let b = braking_rate(error.abs(), self.max_accel, dt_s);
+            if b < cap {
+                cap = b;
+                braking = Some(p);
+            }
+        }
+        let wanted = raw.clamp(-cap, cap);
+        let (lo, hi) = if accel {
+            let a_dt = self.max_accel * dt_s;
+            (self.rate - a_dt, self.rate + a_dt)
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        };
+        let rate = wanted.clamp(lo, hi);
+        let lands = rate == raw;
+        for (d, (o, s)) in out_dot
+            .iter_mut()
+            .zip(state.chunks_exact_mut(2))
+            .enumerate()
+        {
+            let (hd, cd) = (dt_dot[d], command_dot[d]);
+            let (y_dot, r_dot) = (s[0], s[1]);
+            let e_dot = cd - y_dot;
+            let raw_dot = e_dot / dt_s - error * hd / (dt_s * dt_s);
+            // cap = |e|/(dt·p) + a·dt·(p − 1)/2 with p piecewise constant.
+            let cap_dot = braking.map_or(0.0, |p| {
+                error.signum() * e_dot / (dt_s * p) - error.abs() * hd / (dt_s * dt_s * p)
+                    + self.max_accel * hd * (p - 1.0) / 2.0
+            });
+            let wanted_dot = if raw > cap {
+                cap_dot
+            } else if raw < -cap {
+                -cap_dot
+            } else {
+                raw_dot
+            };
+            let rate_dot = if wanted < lo {
+                r_dot - self.max_accel * hd
+            } else if wanted > hi {
+                r_dot + self.max_accel * hd
+            } else {
+                wanted_dot
+            };
+            let next = if lands {
+                cd
+            } else {
+                y_dot + rate_dot * dt_s + rate * hd
+            };
+            s[0] = next;
+            s[1] = rate_dot;
+            *o = next;
+        }
+    }
 }
 
 /// The largest rate r ≥ 0 (units/s) from which braking at `accel` in steps of `dt` covers
@@ -618,6 +864,21 @@ fn braking_rate(distance: f64, accel: f64, dt: f64) -> f64 {
 }
 
 impl Actuator for RateLimit {
+    fn tangent_len(&self) -> Option<usize> {
+        Some(2)
+    }
+    fn step_tangent(
+        &mut self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) -> Result<f64, ActuatorError> {
+        self.rate_limit_tangent(dt_s, command, dt_dot, command_dot, state, out_dot);
+        self.step_unchecked(dt_s, command)
+    }
     fn reset(&mut self, value: f64) {
         self.output = value;
         self.rate = 0.0;
@@ -707,6 +968,27 @@ impl Saturation {
 }
 
 impl Actuator for Saturation {
+    fn tangent_len(&self) -> Option<usize> {
+        Some(0)
+    }
+    fn step_tangent(
+        &mut self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) -> Result<f64, ActuatorError> {
+        let _ = (dt_dot, state);
+        // Strictly inside the bounds the output follows the command; at or beyond one it is
+        // the bound (the one-sided derivative at the bound itself).
+        let inside = command > self.min && command < self.max;
+        for (o, c) in out_dot.iter_mut().zip(command_dot) {
+            *o = if inside { *c } else { 0.0 };
+        }
+        self.step_unchecked(dt_s, command)
+    }
     fn reset(&mut self, value: f64) {
         self.output = value.clamp(self.min, self.max);
     }
@@ -792,6 +1074,36 @@ pub enum Stage {
 }
 
 impl Actuator for Stage {
+    fn tangent_len(&self) -> Option<usize> {
+        match self {
+            Self::Ideal(a) => a.tangent_len(),
+            Self::Lag(a) => a.tangent_len(),
+            Self::Delay(a) => a.tangent_len(),
+            Self::RateLimit(a) => a.tangent_len(),
+            Self::Saturation(a) => a.tangent_len(),
+        }
+    }
+    fn step_tangent(
+        &mut self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) -> Result<f64, ActuatorError> {
+        match self {
+            Self::Ideal(a) => a.step_tangent(dt_s, command, dt_dot, command_dot, state, out_dot),
+            Self::Lag(a) => a.step_tangent(dt_s, command, dt_dot, command_dot, state, out_dot),
+            Self::Delay(a) => a.step_tangent(dt_s, command, dt_dot, command_dot, state, out_dot),
+            Self::RateLimit(a) => {
+                a.step_tangent(dt_s, command, dt_dot, command_dot, state, out_dot)
+            }
+            Self::Saturation(a) => {
+                a.step_tangent(dt_s, command, dt_dot, command_dot, state, out_dot)
+            }
+        }
+    }
     fn reset(&mut self, value: f64) {
         match self {
             Self::Ideal(a) => a.reset(value),
@@ -911,6 +1223,41 @@ fn step_stages(stages: &mut [Stage], dt_s: f64, command: f64) -> Result<f64, Act
 }
 
 impl Actuator for Dynamics {
+    fn tangent_len(&self) -> Option<usize> {
+        self.stages
+            .iter()
+            .try_fold(0, |acc, s| s.tangent_len().map(|l| acc + l))
+    }
+    fn step_tangent(
+        &mut self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) -> Result<f64, ActuatorError> {
+        let directions = command_dot.len();
+        let mut v = command;
+        let mut buffer = [0.0; MAX_DIRECTIONS];
+        let Some(through) = buffer.get_mut(..directions) else {
+            return Err(ActuatorError::TangentsUnsupported);
+        };
+        through.copy_from_slice(command_dot);
+        let mut rest = state;
+        for stage in &mut self.stages {
+            let len = stage
+                .tangent_len()
+                .ok_or(ActuatorError::TangentsUnsupported)?;
+            let (mine, others) = rest.split_at_mut(len * directions);
+            rest = others;
+            v = stage.step_tangent(dt_s, v, dt_dot, through, mine, out_dot)?;
+            through.copy_from_slice(out_dot);
+        }
+        out_dot.copy_from_slice(through);
+        self.output = v;
+        Ok(v)
+    }
     fn reset(&mut self, value: f64) {
         let mut v = value;
         for s in &mut self.stages {

@@ -5,6 +5,12 @@
 /// Every message says what was wrong and how to fix it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ActuatorError {
+    /// Derivatives were asked of a model that cannot propagate them.
+    #[error(
+        "this actuation model cannot propagate exact derivatives (tangents); use a \
+         finite-difference or surrogate Jacobian strategy with it"
+    )]
+    TangentsUnsupported,
     /// A first-order lag was given a time constant that is not strictly positive and finite.
     #[error(
         "lag time constant tau = {tau_s} s is invalid: it must be finite and > 0 \

@@ -354,6 +354,16 @@ impl WheelLayout {
     /// # Errors
     /// [`ActuatorError::NonFiniteCommand`] when the solution is not finite.
     #[inline(always)]
+    pub(crate) fn solve_tangent(&self, r1: f64, r2: f64) -> BodyVelocity {
+        // The solve is linear in its right-hand side: derivatives map through the same matrix.
+        let [m11, m12, m22] = self.inverse_normal;
+        BodyVelocity {
+            v: m11 * r1 + m12 * r2,
+            omega: m12 * r1 + m22 * r2,
+        }
+    }
+
+    #[inline(always)]
     pub(crate) fn solve(&self, r1: f64, r2: f64) -> Result<BodyVelocity, ActuatorError> {
         let [m11, m12, m22] = self.inverse_normal;
         let v = m11 * r1 + m12 * r2;

@@ -73,11 +73,12 @@ mod spec;
 mod velocity;
 
 pub use dynamics::{
-    Actuator, Chain, Delay, Dynamics, FirstOrderLag, Hold, Ideal, RateLimit, Saturation, Stage,
+    Actuator, Chain, Delay, Dynamics, FirstOrderLag, Hold, Ideal, MAX_DIRECTIONS, RateLimit,
+    Saturation, Stage,
 };
 pub use error::ActuatorError;
 pub use layout::{InverseSolution, Wheel, WheelDemand, WheelLayout, WheelMotion};
-pub use model::{Actuation, ActuationModel};
+pub use model::{Actuation, ActuationModel, InputTangents};
 pub use slip::{MAX_SLIP_FRACTION, Slip, SlipModel, SlipTable, clip_slip};
 pub use spec::{
     ActuationSpec, DEFAULT_MIN_DT_S, DynamicsSpec, Rocky7Actuation, SlipSpec, StageSpec,

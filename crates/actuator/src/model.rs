@@ -3,7 +3,8 @@
 use crate::layout::InverseSolution;
 use crate::slip::clip_slip;
 use crate::{
-    Actuator, ActuatorError, Attitude, BodyVelocity, Dynamics, Slip, SlipModel, WheelLayout,
+    Actuator, ActuatorError, Attitude, BodyVelocity, Dynamics, MAX_DIRECTIONS, Slip, SlipModel,
+    WheelLayout,
 };
 
 /// The whole command → achieved-velocity model of a vehicle. Users may implement it.
@@ -72,6 +73,100 @@ pub trait ActuationModel: Clone + Send + Sync + std::fmt::Debug {
     /// Current achieved steering angle per wheel, in layout order (0 for fixed wheels), into `out`
     /// (out.len() >= wheel_count()).
     fn steering_angles(&self, out: &mut [f64]);
+
+    /// Whether the model propagates exact derivatives ([`ActuationModel::step_tangent`]).
+    /// False by default.
+    fn supports_tangents(&self) -> bool {
+        false
+    }
+
+    /// [`ActuationModel::reset`], and zero derivatives along `directions` directions (the
+    /// initial state does not depend on the parameters being differentiated).
+    ///
+    /// # Errors
+    /// As [`ActuationModel::reset`]; [`ActuatorError::TangentsUnsupported`] by default or for
+    /// more than [`crate::MAX_DIRECTIONS`] directions.
+    fn reset_tangent(
+        &mut self,
+        initial: BodyVelocity,
+        directions: usize,
+    ) -> Result<(), ActuatorError> {
+        let _ = (initial, directions);
+        Err(ActuatorError::TangentsUnsupported)
+    }
+
+    /// [`ActuationModel::step`] (the same result, bit for bit) that also propagates the
+    /// derivatives set up by [`ActuationModel::reset_tangent`]: `inputs` holds the derivatives
+    /// of the step length, the command and the attitude along each direction; the achieved
+    /// velocity's go to `out_dot[d]`.
+    ///
+    /// # Errors
+    /// As [`ActuationModel::step`]; [`ActuatorError::TangentsUnsupported`] by default.
+    fn step_tangent(
+        &mut self,
+        dt: f64,
+        command: BodyVelocity,
+        attitude: Attitude,
+        inputs: InputTangents<'_>,
+        out_dot: &mut [BodyVelocity],
+    ) -> Result<BodyVelocity, ActuatorError> {
+        let _ = (dt, command, attitude, inputs, out_dot);
+        Err(ActuatorError::TangentsUnsupported)
+    }
+
+    /// [`ActuationModel::current_velocity`] with its derivatives along the directions of
+    /// [`ActuationModel::reset_tangent`] (`attitude_dot[d]` the attitude's) into `out_dot`
+    /// (untouched when the result is None: the reset velocity, whose derivatives are zero).
+    ///
+    /// # Errors
+    /// As [`ActuationModel::current_velocity`]; [`ActuatorError::TangentsUnsupported`] by
+    /// default.
+    fn current_velocity_tangent(
+        &mut self,
+        attitude: Attitude,
+        attitude_dot: &[Attitude],
+        out_dot: &mut [BodyVelocity],
+    ) -> Result<Option<BodyVelocity>, ActuatorError> {
+        let _ = (attitude, attitude_dot, out_dot);
+        Err(ActuatorError::TangentsUnsupported)
+    }
+
+    /// The derivatives of [`ActuationModel::steering_angles`] along direction `direction`
+    /// into `out` (0 for fixed wheels; nothing by default).
+    fn steering_tangents(&self, direction: usize, out: &mut [f64]) {
+        let _ = (direction, out);
+    }
+}
+
+/// The derivatives of one step's inputs along each direction (see
+/// [`ActuationModel::step_tangent`]).
+#[derive(Debug, Clone, Copy)]
+pub struct InputTangents<'a> {
+    /// d(step length), s per unit of each direction.
+    pub dt: &'a [f64],
+    /// d(command) per direction.
+    pub command: &'a [BodyVelocity],
+    /// d(attitude) per direction.
+    pub attitude: &'a [Attitude],
+}
+
+/// One wheel's derivatives (along each direction) for [`Actuation`]'s tangent propagation.
+#[derive(Debug, Clone, Copy)]
+struct WheelTangent {
+    speed: [f64; MAX_DIRECTIONS],
+    steer: [f64; MAX_DIRECTIONS],
+    steer_command: [f64; MAX_DIRECTIONS],
+    /// Offsets of the drive's and the steering's tangent states in [`Tangents::state`].
+    drive_at: usize,
+    steer_at: usize,
+}
+
+/// The tangent state of an [`Actuation`] (allocated by `reset_tangent`, reused after).
+#[derive(Debug, Clone, Default)]
+struct Tangents {
+    directions: usize,
+    wheels: Vec<WheelTangent>,
+    state: Vec<f64>,
 }
 
 /// One wheel's actuators and its last achieved motion.
@@ -110,6 +205,8 @@ pub struct Actuation<A: Actuator = Dynamics, S: SlipModel = Slip> {
     /// Achieved velocity of the last step (None after a reset); its residual is computed on
     /// demand from the wheel state, which the step leaves as it was solved from.
     last: Option<BodyVelocity>,
+    /// Derivative propagation state (empty unless `reset_tangent` was called).
+    tangents: Tangents,
     /// Last (roll bits, pitch bits) and the kept fraction 1 − clip(s) there: the slip model is
     /// a pure function of the attitude, which often repeats from step to step.
     slip_cache: Option<((u64, u64), f64)>,
@@ -158,6 +255,7 @@ impl<A: Actuator, S: SlipModel> Actuation<A, S> {
             identity,
             no_slip,
             last: None,
+            tangents: Tangents::default(),
             slip_cache: None,
         };
         model.reset_unchecked(BodyVelocity::default());
@@ -234,6 +332,31 @@ impl<A: Actuator, S: SlipModel> Actuation<A, S> {
             (state.sin_steer, state.cos_steer) = roughtraj_fastmath::sin_cos_quarter(angle);
         }
         self.last = None;
+    }
+
+    /// The kept fraction 1 − clip(s) at `attitude` and its derivatives along the directions
+    /// whose attitude derivatives are `attitude_dot` (0 where the slip is clipped).
+    fn keep_with_tangent(
+        &mut self,
+        attitude: Attitude,
+        attitude_dot: &[Attitude],
+    ) -> Result<(f64, [f64; MAX_DIRECTIONS]), ActuatorError> {
+        let mut keep_dot = [0.0; MAX_DIRECTIONS];
+        if self.no_slip {
+            return Ok((1.0, keep_dot));
+        }
+        let keep = self.keep_fraction(attitude)?;
+        let s = self.slip.slip_fraction(attitude);
+        if s > 0.0 && s < crate::MAX_SLIP_FRACTION {
+            let (d_roll, d_pitch) = self
+                .slip
+                .slip_gradient(attitude)
+                .ok_or(ActuatorError::TangentsUnsupported)?;
+            for (k, a) in keep_dot.iter_mut().zip(attitude_dot) {
+                *k = -(d_roll * a.roll + d_pitch * a.pitch);
+            }
+        }
+        Ok((keep, keep_dot))
     }
 
     /// The kept fraction 1 − clip(s) of the drive outputs at `attitude` (finite), cached on the
@@ -394,6 +517,265 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
     fn steering_angles(&self, out: &mut [f64]) {
         for (o, w) in out.iter_mut().zip(&self.wheels) {
             *o = w.steer.as_ref().map_or(0.0, Actuator::output);
+        }
+    }
+
+    fn supports_tangents(&self) -> bool {
+        self.slip.slip_gradient(Attitude::default()).is_some()
+            && self.wheels.iter().all(|w| {
+                w.drive.tangent_len().is_some()
+                    && w.steer.as_ref().is_none_or(|s| s.tangent_len().is_some())
+            })
+    }
+
+    fn reset_tangent(
+        &mut self,
+        initial: BodyVelocity,
+        directions: usize,
+    ) -> Result<(), ActuatorError> {
+        if directions > MAX_DIRECTIONS || !self.supports_tangents() {
+            return Err(ActuatorError::TangentsUnsupported);
+        }
+        self.reset(initial)?;
+        let t = &mut self.tangents;
+        t.directions = directions;
+        t.wheels.clear();
+        let mut at = 0;
+        for w in &self.wheels {
+            let drive = w.drive.tangent_len().unwrap_or(0) * directions;
+            let steer = w
+                .steer
+                .as_ref()
+                .and_then(Actuator::tangent_len)
+                .unwrap_or(0)
+                * directions;
+            t.wheels.push(WheelTangent {
+                speed: [0.0; MAX_DIRECTIONS],
+                steer: [0.0; MAX_DIRECTIONS],
+                steer_command: [0.0; MAX_DIRECTIONS],
+                drive_at: at,
+                steer_at: at + drive,
+            });
+            at += drive + steer;
+        }
+        t.state.clear();
+        t.state.resize(at, 0.0);
+        Ok(())
+    }
+
+    fn step_tangent(
+        &mut self,
+        dt: f64,
+        command: BodyVelocity,
+        attitude: Attitude,
+        inputs: InputTangents<'_>,
+        out_dot: &mut [BodyVelocity],
+    ) -> Result<BodyVelocity, ActuatorError> {
+        let nd = self.tangents.directions;
+        let InputTangents {
+            dt: dt_dot,
+            command: command_dot,
+            attitude: attitude_dot,
+        } = inputs;
+        if dt_dot.len() < nd
+            || command_dot.len() < nd
+            || attitude_dot.len() < nd
+            || out_dot.len() < nd
+        {
+            return Err(ActuatorError::TangentsUnsupported);
+        }
+        if !(dt > 0.0 && dt < f64::INFINITY) {
+            return Err(ActuatorError::InvalidTimeStep { dt_s: dt });
+        }
+        check_velocity(command)?;
+        check_attitude(attitude)?;
+        let (keep, keep_dot) = self.keep_with_tangent(attitude, &attitude_dot[..nd])?;
+        let BodyVelocity { v, omega } = command;
+        let (mut r1, mut r2) = (0.0, 0.0);
+        let mut r1_dot = [0.0; MAX_DIRECTIONS];
+        let mut r2_dot = [0.0; MAX_DIRECTIONS];
+        let mut demand_dot = [0.0; MAX_DIRECTIONS];
+        let mut output_dot = [0.0; MAX_DIRECTIONS];
+        let dt_dot = &dt_dot[..nd];
+        let Tangents { wheels, state, .. } = &mut self.tangents;
+        for ((w, ws), wt) in self
+            .layout
+            .wheels()
+            .iter()
+            .zip(self.wheels.iter_mut())
+            .zip(wheels.iter_mut())
+        {
+            let vx = v - omega * w.y_m;
+            let drive_len = ws.drive.tangent_len().unwrap_or(0) * nd;
+            let drive_state = state
+                .get_mut(wt.drive_at..wt.drive_at + drive_len)
+                .ok_or(ActuatorError::TangentsUnsupported)?;
+            let Some(steer) = &mut ws.steer else {
+                for (d, c) in demand_dot[..nd].iter_mut().zip(command_dot) {
+                    *d = c.v - c.omega * w.y_m;
+                }
+                let y = ws.drive.step_tangent(
+                    dt,
+                    vx,
+                    dt_dot,
+                    &demand_dot[..nd],
+                    drive_state,
+                    &mut output_dot[..nd],
+                )?;
+                ws.speed_mps = keep * y;
+                for d in 0..nd {
+                    let s_dot = keep_dot[d] * y + keep * output_dot[d];
+                    wt.speed[d] = s_dot;
+                    r1_dot[d] += s_dot;
+                    r2_dot[d] -= w.y_m * s_dot;
+                }
+                WheelLayout::accumulate_fixed(w, ws.speed_mps, &mut r1, &mut r2);
+                continue;
+            };
+            let vy = omega * w.x_m;
+            let (speed, steer_rad) = WheelLayout::steer_demand(vx, vy);
+            let moving = vx != 0.0 || vy != 0.0;
+            // d|v| and d(atan(vy/vx)) of the contact velocity (speed signed like the demand).
+            let m2 = vx * vx + vy * vy;
+            for (d, c) in command_dot[..nd].iter().enumerate() {
+                let (vx_dot, vy_dot) = (c.v - c.omega * w.y_m, c.omega * w.x_m);
+                demand_dot[d] = if speed != 0.0 {
+                    (vx * vx_dot + vy * vy_dot) / speed
+                } else {
+                    0.0
+                };
+                if moving {
+                    wt.steer_command[d] = (vx * vy_dot - vy * vx_dot) / m2;
+                }
+            }
+            let y = ws.drive.step_tangent(
+                dt,
+                speed,
+                dt_dot,
+                &demand_dot[..nd],
+                drive_state,
+                &mut output_dot[..nd],
+            )?;
+            ws.speed_mps = keep * y;
+            for d in 0..nd {
+                wt.speed[d] = keep_dot[d] * y + keep * output_dot[d];
+            }
+            if moving {
+                ws.steer_command_rad = steer_rad;
+            }
+            let steer_len = steer.tangent_len().unwrap_or(0) * nd;
+            let steer_state = state
+                .get_mut(wt.steer_at..wt.steer_at + steer_len)
+                .ok_or(ActuatorError::TangentsUnsupported)?;
+            let angle = steer.step_tangent(
+                dt,
+                ws.steer_command_rad,
+                dt_dot,
+                &wt.steer_command[..nd],
+                steer_state,
+                &mut wt.steer[..nd],
+            )?;
+            if angle.to_bits() != ws.steer_rad.to_bits() {
+                ws.steer_rad = angle;
+                (ws.sin_steer, ws.cos_steer) =
+                    if moving && angle.to_bits() == steer_rad.to_bits() && speed.is_normal() {
+                        (vy / speed, vx / speed)
+                    } else {
+                        roughtraj_fastmath::sin_cos_quarter(angle)
+                    };
+            }
+            let (c, sn, sp) = (ws.cos_steer, ws.sin_steer, ws.speed_mps);
+            for d in 0..nd {
+                // b = s·(cos δ, sin δ): ḃ = ṡ·(cos, sin) + s·δ̇·(−sin, cos).
+                let bx_dot = wt.speed[d] * c - sp * sn * wt.steer[d];
+                let by_dot = wt.speed[d] * sn + sp * c * wt.steer[d];
+                r1_dot[d] += bx_dot;
+                r2_dot[d] += -w.y_m * bx_dot + w.x_m * by_dot;
+            }
+            WheelLayout::accumulate_steered(w, sp, c, sn, &mut r1, &mut r2);
+        }
+        if self.identity {
+            out_dot[..nd].copy_from_slice(&command_dot[..nd]);
+            self.last = Some(command);
+            return Ok(command);
+        }
+        let velocity = self.layout.solve(r1, r2)?;
+        for d in 0..nd {
+            out_dot[d] = self.layout.solve_tangent(r1_dot[d], r2_dot[d]);
+        }
+        self.last = Some(velocity);
+        Ok(velocity)
+    }
+
+    fn current_velocity_tangent(
+        &mut self,
+        attitude: Attitude,
+        attitude_dot: &[Attitude],
+        out_dot: &mut [BodyVelocity],
+    ) -> Result<Option<BodyVelocity>, ActuatorError> {
+        let nd = self.tangents.directions;
+        if self.identity || self.no_slip {
+            return Ok(None);
+        }
+        if attitude_dot.len() < nd || out_dot.len() < nd {
+            return Err(ActuatorError::TangentsUnsupported);
+        }
+        check_attitude(attitude)?;
+        let (keep, keep_dot) = self.keep_with_tangent(attitude, &attitude_dot[..nd])?;
+        let (mut r1, mut r2) = (0.0, 0.0);
+        let mut r1_dot = [0.0; MAX_DIRECTIONS];
+        let mut r2_dot = [0.0; MAX_DIRECTIONS];
+        // Right after a reset the drive outputs and steering angles do not depend on the
+        // parameters; only the kept fraction does (through the attitude).
+        for ((w, ws), wt) in self
+            .layout
+            .wheels()
+            .iter()
+            .zip(self.wheels.iter_mut())
+            .zip(self.tangents.wheels.iter_mut())
+        {
+            let y = ws.drive.output();
+            ws.speed_mps = keep * y;
+            for d in 0..nd {
+                wt.speed[d] = keep_dot[d] * y;
+                if ws.steer.is_some() {
+                    let bx_dot = wt.speed[d] * ws.cos_steer;
+                    let by_dot = wt.speed[d] * ws.sin_steer;
+                    r1_dot[d] += bx_dot;
+                    r2_dot[d] += -w.y_m * bx_dot + w.x_m * by_dot;
+                } else {
+                    r1_dot[d] += wt.speed[d];
+                    r2_dot[d] -= w.y_m * wt.speed[d];
+                }
+            }
+            if ws.steer.is_some() {
+                WheelLayout::accumulate_steered(
+                    w,
+                    ws.speed_mps,
+                    ws.cos_steer,
+                    ws.sin_steer,
+                    &mut r1,
+                    &mut r2,
+                );
+            } else {
+                WheelLayout::accumulate_fixed(w, ws.speed_mps, &mut r1, &mut r2);
+            }
+        }
+        let velocity = self.layout.solve(r1, r2)?;
+        for d in 0..nd {
+            out_dot[d] = self.layout.solve_tangent(r1_dot[d], r2_dot[d]);
+        }
+        self.last = Some(velocity);
+        Ok(Some(velocity))
+    }
+
+    fn steering_tangents(&self, direction: usize, out: &mut [f64]) {
+        for ((o, w), wt) in out.iter_mut().zip(&self.wheels).zip(&self.tangents.wheels) {
+            *o = if w.steer.is_some() {
+                wt.steer.get(direction).copied().unwrap_or(0.0)
+            } else {
+                0.0
+            };
         }
     }
 }

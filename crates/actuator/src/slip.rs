@@ -19,6 +19,14 @@ pub trait SlipModel: Clone + Send + Sync + std::fmt::Debug {
 
     /// True when the model never slips (s = 0 everywhere).
     fn is_none(&self) -> bool;
+
+    /// The derivatives (∂s/∂roll, ∂s/∂pitch) of the unclipped slip fraction at `attitude`, or
+    /// None when the model cannot give them (exact derivatives are then unavailable). Where
+    /// the model has a kink (a table's knot, a level attitude) the value is one-sided.
+    fn slip_gradient(&self, attitude: Attitude) -> Option<(f64, f64)> {
+        let _ = attitude;
+        None
+    }
 }
 
 /// Clip a slip fraction to [0, 1).
@@ -65,6 +73,21 @@ impl SlipTable {
             return invalid("slip table slopes must be strictly increasing".into());
         }
         Ok(Self { slope_rad, slip })
+    }
+
+    /// The derivative ds/dα of [`SlipTable::eval`] at `alpha_rad`: the slope of the segment
+    /// containing it (the one to its right at a knot), 0 beyond the ends.
+    #[must_use]
+    pub fn slope(&self, alpha_rad: f64) -> f64 {
+        let xs = &self.slope_rad;
+        let ys = &self.slip;
+        let n = xs.len();
+        if alpha_rad.is_nan() || n < 2 || alpha_rad < xs[0] || alpha_rad >= xs[n - 1] {
+            return 0.0;
+        }
+        let i = xs.partition_point(|&x| x <= alpha_rad);
+        let (x0, x1, y0, y1) = (xs[i - 1], xs[i], ys[i - 1], ys[i]);
+        (y1 - y0) / (x1 - x0)
     }
 
     /// Interpolated slip at slope angle `alpha_rad`.
@@ -167,5 +190,27 @@ impl SlipModel for Slip {
 
     fn is_none(&self) -> bool {
         matches!(self, Self::None) || matches!(self, Self::Constant(s) if *s == 0.0)
+    }
+
+    fn slip_gradient(&self, attitude: Attitude) -> Option<(f64, f64)> {
+        let ds_dalpha = match self {
+            Self::None | Self::Constant(_) => return Some((0.0, 0.0)),
+            Self::Slope { k, n, .. } => {
+                // s = k·1e-3·α_deg^n + c, α_deg = |α|·180/π.
+                let alpha_deg = attitude.slope_angle().to_degrees().abs();
+                let per_degree = if *n == 0.0 {
+                    0.0
+                } else if alpha_deg == 0.0 {
+                    // The one-sided derivative at level: 0 for n > 1, k·1e-3 for n = 1.
+                    if *n == 1.0 { k * 1e-3 } else { 0.0 }
+                } else {
+                    k * 1e-3 * n * alpha_deg.powf(n - 1.0)
+                };
+                per_degree * (180.0 / std::f64::consts::PI)
+            }
+            Self::Table(t) => t.slope(attitude.slope_angle()),
+        };
+        let (d_roll, d_pitch) = attitude.slope_angle_gradient();
+        Some((ds_dalpha * d_roll, ds_dalpha * d_pitch))
     }
 }

@@ -64,4 +64,22 @@ impl Attitude {
             horizontal.atan2(up)
         }
     }
+
+    /// The derivatives (∂α/∂roll, ∂α/∂pitch) of [`Attitude::slope_angle`]: from
+    /// cos α = cos θ·cos φ, ∂α/∂φ = cos θ·sin φ / sin α and ∂α/∂θ = sin θ·cos φ / sin α. At a
+    /// level attitude (α = 0, where α has a cone's kink) both are 0.
+    #[must_use]
+    pub fn slope_angle_gradient(self) -> (f64, f64) {
+        let (sr, cr) = self.roll.sin_cos();
+        let (sp, cp) = self.pitch.sin_cos();
+        let (hx, up) = (sp * cr, cp * cr);
+        let horizontal = (hx * hx + sr * sr).sqrt();
+        if horizontal == 0.0 {
+            return (0.0, 0.0);
+        }
+        // Past 90° (body z below the horizon) α = atan2(horizontal, up) still has these
+        // derivatives: d(atan2(h, u)) = (u·dh − h·du)/(h² + u²) with h² + u² = 1.
+        let _ = up;
+        (cp * sr / horizontal, sp * cr / horizontal)
+    }
 }

@@ -7,3 +7,4 @@ mod model;
 mod reference;
 mod slip;
 mod spec;
+mod tangent;
