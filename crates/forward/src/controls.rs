@@ -31,6 +31,22 @@ pub trait Controls: Clone + Send + Sync + std::fmt::Debug {
     fn param_name(&self, index: usize) -> String;
     /// Index of the duration parameter in [`Controls::params`], if the duration is free.
     fn duration_index(&self) -> Option<usize>;
+
+    /// The partial derivatives ∂command(t)/∂p_j at a fixed time `t` for every free parameter
+    /// (the duration's explicit effect only: the forward model adds the effect of the time
+    /// grid stretching with it), into `out` (`out.len() ≥ params().len()`); false when the
+    /// profile cannot give them (exact derivatives are then unavailable). False by default.
+    fn command_partials(&self, t: f64, out: &mut [BodyVelocity]) -> bool {
+        let _ = (t, out);
+        false
+    }
+
+    /// The time derivative d command/dt at `t` (zero by default, which is right only for
+    /// constant profiles: implement it with [`Controls::command_partials`]).
+    fn command_rate(&self, t: f64) -> BodyVelocity {
+        let _ = t;
+        BodyVelocity::default()
+    }
 }
 
 /// How the commanded speed v(t) is parameterised.
@@ -288,5 +304,47 @@ impl Controls for PolynomialControls {
 
     fn duration_index(&self) -> Option<usize> {
         Some(self.n_params - 1)
+    }
+
+    fn command_partials(&self, t: f64, out: &mut [BodyVelocity]) -> bool {
+        let n = self.n_params;
+        let Some(out) = out.get_mut(..n) else {
+            return false;
+        };
+        out.fill(BodyVelocity::default());
+        // ω = ω0 + Σ a_k t^k (k = 1…): ∂ω/∂a_k = t^k; likewise v's coefficients.
+        let mut power = t;
+        for o in &mut out[..self.omega_degree] {
+            o.omega = power;
+            power *= t;
+        }
+        let mut power = t;
+        for o in &mut out[self.omega_degree..n - 1] {
+            o.v = power;
+            power *= t;
+        }
+        if let SpeedProfile::TerminalSpeed { v_f } = self.speed {
+            // v = v0 + (v_f − v0)·t/t_f.
+            let t_f = self.duration();
+            out[n - 1].v = -(v_f - self.v0) * t / (t_f * t_f);
+        }
+        true
+    }
+
+    fn command_rate(&self, t: f64) -> BodyVelocity {
+        let derivative = |coefficients: &[f64]| {
+            // d/dt Σ c_k t^k = Σ k c_k t^(k−1), by Horner.
+            let mut acc = 0.0;
+            for (k, &c) in coefficients.iter().enumerate().rev() {
+                acc = acc * t + (k + 1) as f64 * c;
+            }
+            acc
+        };
+        let omega = derivative(self.omega_coefficients());
+        let v = match self.speed {
+            SpeedProfile::Polynomial { .. } => derivative(self.speed_coefficients()),
+            SpeedProfile::TerminalSpeed { v_f } => (v_f - self.v0) / self.duration(),
+        };
+        BodyVelocity { v, omega }
     }
 }

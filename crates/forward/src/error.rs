@@ -113,6 +113,15 @@ pub enum ForwardError {
         "the frozen-attitude replay got no attitudes: pass the roll and pitch of every sample of a recorded simulation (at least one)"
     )]
     NoAttitudes,
+    /// Exact derivatives were asked of a model that cannot give them.
+    #[error(
+        "exact derivatives are unavailable: {reason}; use the finite-difference or surrogate \
+         Jacobian strategy"
+    )]
+    DerivativesUnavailable {
+        /// Which part of the model lacks them.
+        reason: &'static str,
+    },
 }
 
 impl ForwardError {

@@ -50,6 +50,7 @@
 mod controls;
 mod error;
 mod simulate;
+mod tangent;
 
 pub use controls::{Controls, MAX_DEGREE, MAX_PARAMS, PolynomialControls, SpeedProfile};
 pub use error::ForwardError;
@@ -57,6 +58,7 @@ pub use simulate::{
     IdentityActuation, Integrator, SimOptions, Simulator, StartState, TerrainMode, Trajectory,
     VehicleState, wrap_angle,
 };
+pub use tangent::TerminalJacobian;
 
 pub use roughtraj_actuator as actuator;
 pub use roughtraj_suspension as suspension;

@@ -232,22 +232,22 @@ pub fn wrap_angle(angle: f64) -> f64 {
 }
 
 #[derive(Debug, Clone, Copy)]
-struct Pose3 {
-    x: f64,
-    y: f64,
-    yaw: f64,
+pub(crate) struct Pose3 {
+    pub(crate) x: f64,
+    pub(crate) y: f64,
+    pub(crate) yaw: f64,
 }
 
 #[derive(Debug, Clone, Copy)]
-struct Rate {
-    dx: f64,
-    dy: f64,
-    dyaw: f64,
+pub(crate) struct Rate {
+    pub(crate) dx: f64,
+    pub(crate) dy: f64,
+    pub(crate) dyaw: f64,
 }
 
 /// The simply actuated, terrain-following kinetic model (paper eq. 13).
 #[inline]
-fn rate(pose: Pose3, attitude: Attitude, u: BodyVelocity) -> Rate {
+pub(crate) fn rate(pose: Pose3, attitude: Attitude, u: BodyVelocity) -> Rate {
     // Inline trigonometry (within 2.3e-16 of libm's): this runs once or four times per step,
     // and in flat mode it is most of a step's cost. Attitudes are mostly within ±π/4.
     let (sy, cy) = roughtraj_fastmath::sin_cos(pose.yaw);
@@ -261,7 +261,7 @@ fn rate(pose: Pose3, attitude: Attitude, u: BodyVelocity) -> Rate {
 }
 
 #[inline]
-fn advance(pose: Pose3, r: Rate, h: f64) -> Pose3 {
+pub(crate) fn advance(pose: Pose3, r: Rate, h: f64) -> Pose3 {
     Pose3 {
         x: pose.x + r.dx * h,
         y: pose.y + r.dy * h,
@@ -275,12 +275,12 @@ fn advance(pose: Pose3, r: Rate, h: f64) -> Pose3 {
 /// terminal-only simulations do not allocate.
 #[derive(Debug, Clone)]
 pub struct Simulator<S: Suspension, A: ActuationModel> {
-    settler: Settler<S>,
-    actuation: A,
-    options: SimOptions,
-    steering: [f64; MAX_WHEELS],
+    pub(crate) settler: Settler<S>,
+    pub(crate) actuation: A,
+    pub(crate) options: SimOptions,
+    pub(crate) steering: [f64; MAX_WHEELS],
     /// Set while a frozen-attitude replay runs (no settles).
-    replaying: bool,
+    pub(crate) replaying: bool,
 }
 
 impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
@@ -457,7 +457,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         })
     }
 
-    fn settle<T: Terrain + ?Sized>(
+    pub(crate) fn settle<T: Terrain + ?Sized>(
         &mut self,
         terrain: &T,
         pose: Pose3,
@@ -672,7 +672,12 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
     }
 }
 
-fn map_settle_error(source: SettleError, step: usize, t: f64, pose: Pose3) -> ForwardError {
+pub(crate) fn map_settle_error(
+    source: SettleError,
+    step: usize,
+    t: f64,
+    pose: Pose3,
+) -> ForwardError {
     if matches!(source, SettleError::OffTerrain { .. }) {
         ForwardError::LeftTerrain {
             step,
@@ -693,14 +698,14 @@ fn map_settle_error(source: SettleError, step: usize, t: f64, pose: Pose3) -> Fo
 }
 
 #[inline]
-fn attitude_of(config: Option<&Configuration>) -> Attitude {
+pub(crate) fn attitude_of(config: Option<&Configuration>) -> Attitude {
     config.map_or(Attitude::default(), |c| Attitude {
         roll: c.roll,
         pitch: c.pitch,
     })
 }
 
-fn make_state(
+pub(crate) fn make_state(
     t: f64,
     pose: Pose3,
     config: Option<Configuration>,
@@ -752,4 +757,35 @@ impl ActuationModel for IdentityActuation {
         0
     }
     fn steering_angles(&self, _out: &mut [f64]) {}
+    fn supports_tangents(&self) -> bool {
+        true
+    }
+    fn reset_tangent(
+        &mut self,
+        _initial: BodyVelocity,
+        _directions: usize,
+    ) -> Result<(), roughtraj_actuator::ActuatorError> {
+        Ok(())
+    }
+    fn step_tangent(
+        &mut self,
+        _dt: f64,
+        command: BodyVelocity,
+        _attitude: Attitude,
+        inputs: roughtraj_actuator::InputTangents<'_>,
+        out_dot: &mut [BodyVelocity],
+    ) -> Result<BodyVelocity, roughtraj_actuator::ActuatorError> {
+        for (o, c) in out_dot.iter_mut().zip(inputs.command) {
+            *o = *c;
+        }
+        Ok(command)
+    }
+    fn current_velocity_tangent(
+        &mut self,
+        _attitude: Attitude,
+        _attitude_dot: &[Attitude],
+        _out_dot: &mut [BodyVelocity],
+    ) -> Result<Option<BodyVelocity>, roughtraj_actuator::ActuatorError> {
+        Ok(None)
+    }
 }

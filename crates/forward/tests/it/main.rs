@@ -3,4 +3,5 @@
 
 mod controls;
 mod integration;
+mod jacobian;
 mod simulate;
