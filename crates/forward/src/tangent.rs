@@ -184,6 +184,23 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         controls: &C,
         steps: Option<usize>,
     ) -> Result<TerminalJacobian, ForwardError> {
+        self.simulate_with_jacobian(terrain, start, controls, steps, &mut |_| {})
+    }
+
+    /// [`Simulator::simulate_terminal_jacobian`] that also hands every sample (the start
+    /// included) to `sink` as it is computed, as [`Simulator::simulate_with`] does (the same
+    /// samples, bit for bit).
+    ///
+    /// # Errors
+    /// As [`Simulator::simulate_terminal_jacobian`].
+    pub fn simulate_with_jacobian<T: Terrain + ?Sized, C: Controls>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        controls: &C,
+        steps: Option<usize>,
+        sink: &mut dyn FnMut(&VehicleState),
+    ) -> Result<TerminalJacobian, ForwardError> {
         let p = start.pose;
         for (field, value) in [
             ("pose.x", p.x),
@@ -256,10 +273,10 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         {
             u = achieved;
         }
-        let mut config = config;
+        let cmd0 = controls.command(0.0);
+        let mut state = make_state(0.0, pose, config, cmd0, u, 0.0, 0);
+        sink(&state);
         let mut attitude_dot = [Attitude::default(); MAX_PARAMS];
-        let mut arc_length = 0.0;
-        let mut cmd1 = controls.command(0.0);
         let mut cmd_dot = [BodyVelocity::default(); MAX_PARAMS];
         let mut cmd_m_dot = [BodyVelocity::default(); MAX_PARAMS];
         let mut um_dot = [BodyVelocity::default(); MAX_PARAMS];
@@ -273,8 +290,9 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             let half_dot = grid.scaled(0.5 * h);
             let rest_dot = grid.scaled(h - 0.5 * h);
             let tm = t0 + 0.5 * h;
+            let config = state.configuration;
             let attitude = attitude_of(config.as_ref());
-            cmd1 = grid.command(controls, t1, &mut cmd_dot)?;
+            let cmd1 = grid.command(controls, t1, &mut cmd_dot)?;
             let (next, next_dot, ds, u1) = match integrator {
                 Integrator::Euler => {
                     let u1 = self
@@ -423,14 +441,14 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             }
             pose = next;
             pose_dot = next_dot;
-            config = self.settle(terrain, pose, config.as_ref(), k + 1, t1)?;
+            let config = self.settle(terrain, pose, config.as_ref(), k + 1, t1)?;
             attitude_dot =
                 self.attitude_tangent(terrain, config.as_ref(), pose, &pose_dot, np, k + 1, t1)?;
             u = u1;
             u_dot = u1_dot;
-            arc_length += ds;
+            state = make_state(t1, pose, config, cmd1, u, state.arc_length + ds, k + 1);
+            sink(&state);
         }
-        let state = make_state(t_f, pose, config, cmd1, u, arc_length, n);
         let mut out = TerminalJacobian {
             state,
             params: np,

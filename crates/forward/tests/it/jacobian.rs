@@ -243,3 +243,20 @@ fn the_central_difference_error_curve_meets_the_tangent() {
     let best = errors.iter().map(|e| e.1).fold(f64::INFINITY, f64::min);
     assert!(best < 1e-7, "the curve never meets the tangent: {errors:?}");
 }
+
+#[test]
+fn the_jacobian_simulation_hands_out_the_same_samples() {
+    let terrain = crater();
+    for integrator in [Integrator::Euler, Integrator::Midpoint, Integrator::Rk4] {
+        let mut s = sim(
+            Actuation::rocky7(&Rocky7Actuation::default()).unwrap(),
+            integrator,
+        );
+        let c = controls();
+        let plain = s.simulate_trajectory(&terrain, &start(), &c, None).unwrap();
+        let mut samples = Vec::new();
+        s.simulate_with_jacobian(&terrain, &start(), &c, None, &mut |v| samples.push(*v))
+            .unwrap();
+        assert_eq!(plain.samples, samples, "{integrator:?}");
+    }
+}
