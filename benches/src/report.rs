@@ -230,6 +230,8 @@ pub fn markdown(r: &Results) -> String {
             JacobianStrategy::Broyden => "Broyden updates after one finite-difference Jacobian",
             JacobianStrategy::Surrogate =>
                 "forward differences of the frozen-attitude surrogate (the last full simulation's attitudes replayed; the default)",
+            JacobianStrategy::Sensitivity =>
+                "exact derivatives by tangent propagation (one simulation per iteration yields residual and Jacobian)",
         },
         r.threads,
         r.cpus

@@ -1,5 +1,5 @@
 //! `cargo xtask experiment [--quick]`: runs the paper's experiments and writes `docs/results/`
-//! and `docs/results.md`. `experiment profile-crater [REPEATS]` runs only the §6.1 crater solve
+//! and `docs/results.md`. `experiment [--jacobian J] profile-crater [REPEATS] [VARIANT]` runs only the §6.1 crater solve
 //! (ideal actuators), for profilers such as callgrind; `experiment profile-planar
 //! [closed-form|simulated] [REPEATS]` solves only the 150-goal planar grid on one thread.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
@@ -40,9 +40,10 @@ fn main_inner() -> Result<(), ExperimentError> {
                     "finite-difference" => JacobianStrategy::FiniteDifference,
                     "broyden" => JacobianStrategy::Broyden,
                     "surrogate" => JacobianStrategy::Surrogate,
+                    "sensitivity" => JacobianStrategy::Sensitivity,
                     _ => {
                         return Err(ExperimentError::Usage(format!(
-                            "--jacobian: `{v}` is not finite-difference, broyden or surrogate"
+                            "--jacobian: `{v}` is not finite-difference, broyden, surrogate or sensitivity"
                         )));
                     }
                 };
@@ -65,15 +66,19 @@ fn main_inner() -> Result<(), ExperimentError> {
                 return Ok(());
             }
             "profile-crater" => {
-                let repeats = match args.next() {
-                    Some(r) => r.parse().map_err(|_| {
-                        ExperimentError::Usage(format!("profile-crater: cannot parse `{r}`"))
-                    })?,
-                    None => 1,
-                };
-                let r = roughtraj_benches::crater::run(ActuatorVariant::Ideal, jacobian, repeats)?;
+                let (mut repeats, mut variant) = (1, ActuatorVariant::Ideal);
+                for a in args.by_ref() {
+                    match a.as_str() {
+                        "ideal" => variant = ActuatorVariant::Ideal,
+                        "lag" => variant = ActuatorVariant::Lag,
+                        "slip" => variant = ActuatorVariant::Slip,
+                        "lag-and-slip" => variant = ActuatorVariant::LagAndSlip,
+                        r => repeats = parse("profile-crater", Some(r.to_string()))?,
+                    }
+                }
+                let r = roughtraj_benches::crater::run(variant, jacobian, repeats)?;
                 println!(
-                    "crater (ideal): 2D miss {:.3} m ({:.2}%), {} iterations, {} simulations, error {:.2e} m, median {:.1} ms",
+                    "crater ({variant:?}): 2D miss {:.3} m ({:.2}%), {} iterations, {} simulations, error {:.2e} m, median {:.1} ms",
                     r.miss_2d_m,
                     r.miss_2d_percent,
                     r.iterations,
@@ -81,6 +86,38 @@ fn main_inner() -> Result<(), ExperimentError> {
                     r.final_error_m,
                     1e3 * r.time_s.median
                 );
+                return Ok(());
+            }
+            "strategies" => {
+                // The §6.1 crater with every actuator variant and Jacobian strategy.
+                let repeats = match args.next() {
+                    Some(r) => r.parse().map_err(|_| {
+                        ExperimentError::Usage(format!("strategies: cannot parse `{r}`"))
+                    })?,
+                    None => 5,
+                };
+                println!(
+                    "| actuators | Jacobian | converged | 3D iterations | full simulations | error (mm) | median time (ms) |"
+                );
+                println!("|---|---|---|---|---|---|---|");
+                for variant in ActuatorVariant::ALL {
+                    for strategy in [
+                        JacobianStrategy::FiniteDifference,
+                        JacobianStrategy::Broyden,
+                        JacobianStrategy::Surrogate,
+                        JacobianStrategy::Sensitivity,
+                    ] {
+                        let r = roughtraj_benches::crater::run(variant, strategy, repeats)?;
+                        println!(
+                            "| {variant:?} | {strategy:?} | {} | {} | {} | {:.3} | {:.2} |",
+                            r.converged,
+                            r.iterations,
+                            r.simulations,
+                            1e3 * r.final_error_m,
+                            1e3 * r.time_s.median
+                        );
+                    }
+                }
                 return Ok(());
             }
             "profile-planar" => {

@@ -50,6 +50,12 @@ pub enum JacobianStrategy {
     /// fails. The default.
     #[default]
     Surrogate,
+    /// Exact derivatives of the full model by forward sensitivity (tangent) propagation through
+    /// the commands, actuators, kinetics, the suspension (implicit-function theorem on the
+    /// settled contact) and the integrator: every residual evaluation is one simulation that
+    /// also yields the Jacobian (roughtraj_forward's `simulate_terminal_jacobian`). Needs an
+    /// actuation model that propagates derivatives (every built-in one does).
+    Sensitivity,
 }
 
 /// Settings of the generator.
@@ -556,10 +562,11 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                     source: Box::new(source),
                 })?
         };
-        let (flat_miss, flat_miss_error) = match self.drive(terrain, start, goal, &controls) {
-            Ok(m) => (Some(m), None),
-            Err(e) => (None, Some(e.to_string())),
-        };
+        let (flat_miss, flat_miss_error, drive_jacobian) =
+            match self.drive(terrain, start, goal, &controls) {
+                Ok((m, j)) => (Some(m), None, j),
+                Err(e) => (None, Some(e.to_string()), None),
+            };
         let (stage, trajectory) = if o.flat_only {
             let mut s = flat.clone();
             s.error = flat_miss.as_ref().map_or(s.error, |m| m.error);
@@ -579,6 +586,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                         p,
                         steps,
                         state: *state,
+                        jacobian: drive_jacobian,
                         attitudes: m
                             .trajectory
                             .samples
@@ -703,10 +711,32 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         start: &StartState,
         goal: &Goal,
         controls: &PolynomialControls,
-    ) -> Result<FlatMiss, ForwardError> {
-        let trajectory = self
-            .full
-            .simulate_trajectory(terrain, start, controls, None)?;
+    ) -> Result<(FlatMiss, Option<roughtraj_forward::TerminalJacobian>), ForwardError> {
+        // With exact Jacobians the drive (the 3D solve's first evaluation) also yields its
+        // Jacobian, from the same simulation.
+        let (trajectory, jacobian) = if self.options.jacobian == JacobianStrategy::Sensitivity {
+            let steps = self.full.step_count(terrain, controls)?;
+            let mut samples = Vec::with_capacity(steps + 1);
+            let jacobian = self.full.simulate_with_jacobian(
+                terrain,
+                start,
+                controls,
+                Some(steps),
+                &mut |s| samples.push(*s),
+            )?;
+            let suspension = self.full.settler().suspension();
+            let trajectory = Trajectory {
+                samples,
+                joint_names: suspension.joint_names().to_vec(),
+                wheel_names: suspension.wheel_names().to_vec(),
+            };
+            (trajectory, Some(jacobian))
+        } else {
+            let trajectory = self
+                .full
+                .simulate_trajectory(terrain, start, controls, None)?;
+            (trajectory, None)
+        };
         let end = trajectory
             .terminal()
             .copied()
@@ -721,12 +751,15 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         } else {
             f64::NAN
         };
-        Ok(FlatMiss {
-            error,
-            distance_m,
-            percent_of_arc,
-            trajectory,
-        })
+        Ok((
+            FlatMiss {
+                error,
+                distance_m,
+                percent_of_arc,
+                trajectory,
+            },
+            jacobian,
+        ))
     }
 }
 
@@ -888,6 +921,7 @@ fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
         None | Some(JacobianStrategy::FiniteDifference) => problem,
         Some(JacobianStrategy::Broyden) => problem.with_broyden(),
         Some(JacobianStrategy::Surrogate) => problem.with_surrogate(),
+        Some(JacobianStrategy::Sensitivity) => problem.with_sensitivity(),
     };
     if record {
         problem = problem.recording();

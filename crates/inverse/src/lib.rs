@@ -31,6 +31,17 @@
 //! rank-one updates B ← B + (Δr − B s)(D²s)ᵀ/(sᵀD²s), D = diag(1 / probe size)) are selectable;
 //! `cargo xtask experiment --jacobian …` compares them.
 //!
+//! `Sensitivity` gives the *exact* Jacobian of the full model: every residual evaluation
+//! propagates the derivatives of the state with respect to each parameter through the same
+//! simulation (commands, actuator dynamics and slip, the kinetic model, the suspension by the
+//! implicit function theorem on the settled contacts, the integrator's stages; see
+//! roughtraj_forward's `simulate_terminal_jacobian`), so one simulation per Newton step yields
+//! residual and Jacobian, and Newton converges quadratically (the final error is typically
+//! micrometres where the surrogate stops just inside the tolerance). Each such simulation costs
+//! ~1.3–1.6× a plain one (a settle sensitivity per settle); on the §6.1 crater it takes the same
+//! or one fewer iteration than the surrogate and 10–30% more instructions
+//! (docs/performance.md), so the surrogate stays the default.
+//!
 //! The 3D solve's first evaluation is the drive of the flat solution that [`FlatMiss`] reports
 //! (not simulated twice), and the returned trajectory is the last evaluation's recording.
 //!

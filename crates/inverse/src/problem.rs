@@ -5,7 +5,8 @@
 
 use roughtraj_actuator::{ActuationModel, Attitude};
 use roughtraj_forward::{
-    Controls, ForwardError, MAX_PARAMS, PolynomialControls, Simulator, StartState, VehicleState,
+    Controls, ForwardError, MAX_PARAMS, PolynomialControls, Simulator, StartState,
+    TerminalJacobian, VehicleState,
 };
 use roughtraj_newton::{JacobianMut, Problem};
 use roughtraj_suspension::Suspension;
@@ -44,6 +45,9 @@ enum Strategy {
     /// fails, or no recording at p is at hand (the 3D solve records every residual evaluation,
     /// so in practice only the first two apply).
     Surrogate,
+    /// Exact derivatives of the full model by tangent propagation: every residual evaluation
+    /// runs the tangent simulation, so the Jacobian at an accepted point costs nothing more.
+    Sensitivity,
 }
 
 /// A residual evaluation whose result is already known (the drive of the flat solution).
@@ -54,6 +58,8 @@ pub(crate) struct KnownEvaluation {
     pub state: VehicleState,
     /// The attitude of every sample of that evaluation (for the frozen-attitude surrogate).
     pub attitudes: Vec<Attitude>,
+    /// Its exact Jacobian, if the evaluation computed one (the sensitivity strategy).
+    pub jacobian: Option<TerminalJacobian>,
 }
 
 pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> {
@@ -90,6 +96,8 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     attitudes_p: Option<[f64; MAX_PARAMS]>,
     /// Simulations run the frozen-attitude model (while the surrogate is differentiated).
     replaying: bool,
+    /// The sensitivity strategy: the exact Jacobian of the last residual evaluation, where.
+    sensitivity: Option<([f64; MAX_PARAMS], TerminalJacobian)>,
     /// Forward simulations run.
     pub evaluations: usize,
     /// Jacobians by finite differences of the full model.
@@ -147,6 +155,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
             attitudes: Vec::new(),
             attitudes_p: None,
             replaying: false,
+            sensitivity: None,
             evaluations: 0,
             exact_jacobians: 0,
             approximate_jacobians: 0,
@@ -163,6 +172,12 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
     /// Use the surrogate model's Jacobians (see [`Strategy::Surrogate`]).
     pub fn with_surrogate(mut self) -> Self {
         self.strategy = Strategy::Surrogate;
+        self
+    }
+
+    /// Use exact derivatives by tangent propagation (see [`Strategy::Sensitivity`]).
+    pub fn with_sensitivity(mut self) -> Self {
+        self.strategy = Strategy::Sensitivity;
         self
     }
 
@@ -219,6 +234,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         at[..p.len()].copy_from_slice(p);
         let state = match known {
             Some(k) => {
+                self.sensitivity = k.jacobian.map(|j| (at, j));
                 self.attitudes = k.attitudes;
                 self.attitudes_p = (!self.attitudes.is_empty()).then_some(at);
                 k.state
@@ -231,6 +247,41 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
                     Some(n),
                     &self.attitudes,
                 )?
+            }
+            None if self.strategy == Strategy::Sensitivity && steps.is_none() => {
+                // A residual evaluation: simulate with tangents, so the Jacobian at this point
+                // (if the solver accepts it) is already known.
+                self.evaluations += 1;
+                self.sensitivity = None;
+                let jacobian = if record {
+                    self.recorded_p = None;
+                    self.attitudes_p = None;
+                    self.recorded.clear();
+                    self.attitudes.clear();
+                    let (buffer, attitudes) = (&mut self.recorded, &mut self.attitudes);
+                    let jacobian = self.sim.simulate_with_jacobian(
+                        self.terrain,
+                        self.start,
+                        &self.controls,
+                        Some(n),
+                        &mut |s| {
+                            buffer.push(*s);
+                            attitudes.push(Attitude::new(s.roll, s.pitch));
+                        },
+                    )?;
+                    self.recorded_p = Some(at);
+                    self.attitudes_p = Some(at);
+                    jacobian
+                } else {
+                    self.sim.simulate_terminal_jacobian(
+                        self.terrain,
+                        self.start,
+                        &self.controls,
+                        Some(n),
+                    )?
+                };
+                self.sensitivity = Some((at, jacobian));
+                jacobian.state
             }
             None => {
                 self.evaluations += 1;
@@ -395,6 +446,50 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         result
     }
 
+    /// The exact Jacobian at `p` (the last evaluated point) from the tangent simulation of
+    /// that evaluation, or from a new one (with its step count) when it is not at hand (the
+    /// first point's result may have been known beforehand).
+    fn sensitivity_jacobian(
+        &mut self,
+        p: &[f64],
+        m: usize,
+    ) -> Result<JacobianBuffer, ForwardError> {
+        self.exact_jacobians += 1;
+        let cached = self
+            .sensitivity
+            .filter(|(at, _)| at.get(..p.len()) == Some(p))
+            .map(|(_, j)| j);
+        let jacobian = match cached {
+            Some(j) => j,
+            None => {
+                self.controls.set_params(p)?;
+                self.evaluations += 1;
+                self.sim.simulate_terminal_jacobian(
+                    self.terrain,
+                    self.start,
+                    &self.controls,
+                    Some(self.steps),
+                )?
+            }
+        };
+        // The residuals in the start's frame: x_rel = c·Δx + s·Δy, y_rel = −s·Δx + c·Δy.
+        let (s, c) = self.start.pose.yaw.sin_cos();
+        let mut b = [0.0; MAX_CONSTRAINTS * MAX_PARAMS];
+        for j in 0..p.len() {
+            let (dx, dy) = (jacobian.x[j], jacobian.y[j]);
+            for (i, component) in self.components[..m].iter().enumerate() {
+                b[j * m + i] = match component {
+                    Component::X => c * dx + s * dy,
+                    Component::Y => -s * dx + c * dy,
+                    Component::Yaw => jacobian.yaw[j],
+                    Component::Omega => jacobian.omega[j],
+                    Component::V => jacobian.v[j],
+                };
+            }
+        }
+        Ok(b)
+    }
+
     fn exact(&mut self, p: &[f64], m: usize) -> Result<JacobianBuffer, ForwardError> {
         self.exact_jacobians += 1;
         let mut b = [0.0; MAX_CONSTRAINTS * MAX_PARAMS];
@@ -488,6 +583,7 @@ impl<S: Suspension, A: ActuationModel, T: Terrain + ?Sized> Problem
         let force_exact = std::mem::take(&mut self.exact_next);
         let (buffer, approximate) = match self.strategy {
             Strategy::Exact => (self.exact(p, m)?, false),
+            Strategy::Sensitivity => (self.sensitivity_jacobian(p, m)?, false),
             Strategy::Surrogate => self.surrogate_jacobian(p, m, force_exact)?,
             Strategy::Broyden => {
                 let previous = self.approximation;

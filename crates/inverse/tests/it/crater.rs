@@ -85,10 +85,12 @@ fn every_jacobian_strategy_reaches_the_goal_and_the_surrogate_needs_fewest_simul
     use roughtraj_inverse::JacobianStrategy;
     for make in [ideal, lag_and_slip] {
         let mut results = Vec::new();
+        let mut iterations = Vec::new();
         for strategy in [
             JacobianStrategy::FiniteDifference,
             JacobianStrategy::Broyden,
             JacobianStrategy::Surrogate,
+            JacobianStrategy::Sensitivity,
         ] {
             let mut generator = make();
             let mut options = generator.options().clone();
@@ -101,10 +103,12 @@ fn every_jacobian_strategy_reaches_the_goal_and_the_surrogate_needs_fewest_simul
             // Accounting: the flat solution's drive is the first evaluation and the last
             // evaluation is the returned one, so every full-model simulation is a Newton step
             // (or a line-search trial) or a finite-difference probe.
-            assert!(
-                stage.simulations >= stage.iterations + n * stage.exact_jacobians,
-                "{strategy:?}: {stage:?}"
-            );
+            if strategy != JacobianStrategy::Sensitivity {
+                assert!(
+                    stage.simulations >= stage.iterations + n * stage.exact_jacobians,
+                    "{strategy:?}: {stage:?}"
+                );
+            }
             match strategy {
                 JacobianStrategy::FiniteDifference => {
                     assert_eq!(stage.approximate_jacobians, 0);
@@ -123,9 +127,27 @@ fn every_jacobian_strategy_reaches_the_goal_and_the_surrogate_needs_fewest_simul
                         (n + 1) * stage.approximate_jacobians
                     );
                 }
+                JacobianStrategy::Sensitivity => {
+                    // Exact Jacobians from the residual evaluations' tangents: no probes, and
+                    // at most one extra simulation (the first point's result was known).
+                    assert_eq!(stage.approximate_jacobians, 0);
+                    assert_eq!(stage.surrogate_simulations, 0);
+                    assert_eq!(stage.exact_jacobians, stage.iterations);
+                    assert!(
+                        stage.simulations <= stage.iterations + 1 + stage.history.len(),
+                        "{stage:?}"
+                    );
+                }
             }
             results.push((strategy, stage.simulations, *solution.controls()));
+            iterations.push(stage.iterations);
         }
+        // Exact derivatives take Newton's own path: the iterations of finite differences of
+        // the full model (whose Jacobians are within ~1e-6 of exact), never more.
+        assert_eq!(
+            iterations[3], iterations[0],
+            "sensitivity vs finite differences"
+        );
         let fd = results[0].1;
         let (_, surrogate, _) = results[2];
         assert!(
