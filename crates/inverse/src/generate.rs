@@ -425,8 +425,45 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
 
     /// Solves the flat, ideal-actuator problem only (seeded by the closed-form guess).
     pub fn solve_flat(&mut self, start: &StartState, goal: &Goal) -> Result<Stage, InverseError> {
+        self.solve_flat_from(start, goal, None)
+    }
+
+    /// [`Generator::solve_flat`] from a given initial guess instead of the closed-form one:
+    /// `initial` is the flat stage's parameter vector `[ω₁ … ω_n, t_f]` (the ω coefficients of
+    /// degree `omega_degree`, then the duration; the speed is tied to v0 → v_f), e.g. from a
+    /// lookup table of solved goals, or None for the closed-form guess.
+    ///
+    /// # Errors
+    /// As [`Generator::solve_flat`]; [`InverseError::Start`] when `initial` has the wrong
+    /// length, a non-finite value or a duration that is not positive.
+    pub fn solve_flat_from(
+        &mut self,
+        start: &StartState,
+        goal: &Goal,
+        initial: Option<&[f64]>,
+    ) -> Result<Stage, InverseError> {
         check_inputs(start, goal)?;
         let o = &self.options;
+        if let Some(p) = initial {
+            let mut controls = PolynomialControls::new(
+                start.velocity.v,
+                start.velocity.omega,
+                o.omega_degree,
+                SpeedProfile::TerminalSpeed { v_f: goal.v },
+                1.0,
+            )
+            .map_err(|source| InverseError::Start {
+                stage: "flat",
+                source: Box::new(source),
+            })?;
+            controls
+                .set_params(p)
+                .map_err(|source| InverseError::Start {
+                    stage: "flat",
+                    source: Box::new(source),
+                })?;
+            return self.solve_flat_controls(start, goal, controls);
+        }
         let guess = flat_guess(
             goal.x,
             goal.y,
@@ -461,6 +498,17 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 stage: "flat",
                 source: Box::new(source),
             })?;
+        self.solve_flat_controls(start, goal, controls)
+    }
+
+    /// The flat solve from `controls`.
+    fn solve_flat_controls(
+        &mut self,
+        start: &StartState,
+        goal: &Goal,
+        controls: PolynomialControls,
+    ) -> Result<Stage, InverseError> {
+        let o = &self.options;
         let components: Vec<Component> = o
             .constraints
             .components()
@@ -517,7 +565,22 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         start: &StartState,
         goal: &Goal,
     ) -> Result<Solution, InverseError> {
-        let flat = self.solve_flat(start, goal)?;
+        self.generate_from(terrain, start, goal, None)
+    }
+
+    /// [`Generator::generate`] with the flat stage started from `initial` (see
+    /// [`Generator::solve_flat_from`]) instead of the closed-form guess.
+    ///
+    /// # Errors
+    /// As [`Generator::generate`] and [`Generator::solve_flat_from`].
+    pub fn generate_from<T: Terrain + ?Sized>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        goal: &Goal,
+        initial: Option<&[f64]>,
+    ) -> Result<Solution, InverseError> {
+        let flat = self.solve_flat_from(start, goal, initial)?;
         if !flat.converged() && flat.error.distance() > 0.25 * goal.distance() {
             // A flat solution this far off is no seed; report it rather than chase it in 3D.
             let trajectory = self

@@ -190,3 +190,42 @@ fn on_flat_ground_the_3d_solve_reuses_the_flat_solutions_drive_and_simulates_not
         roughtraj_forward::Controls::duration(solution.controls())
     );
 }
+
+/// A seeded solve (as from a lookup table): started at a solved goal's parameters it needs no
+/// iteration; started there for a neighbouring goal it starts exactly that far off and
+/// converges; a malformed seed is a typed start error.
+#[test]
+fn a_seeded_flat_solve_starts_from_the_given_parameters() {
+    use roughtraj_forward::Controls;
+    let mut g = crate::common::ideal();
+    let start = crate::common::origin(1.0);
+    let goal = roughtraj_inverse::Goal {
+        x: 4.0,
+        y: 2.5,
+        yaw: 1.2,
+        v: 1.0,
+        omega: 0.0,
+    };
+    let cold = g.solve_flat(&start, &goal).unwrap();
+    assert!(cold.converged() && cold.iterations >= 1, "{cold:?}");
+    let solved = cold.controls.params().to_vec();
+    let again = g.solve_flat_from(&start, &goal, Some(&solved)).unwrap();
+    assert!(again.converged());
+    assert_eq!(again.iterations, 0, "{again:?}");
+    let near = roughtraj_inverse::Goal {
+        x: 4.1,
+        y: 2.6,
+        ..goal
+    };
+    let seeded = g.solve_flat_from(&start, &near, Some(&solved)).unwrap();
+    assert!(seeded.converged());
+    let first = seeded.history[0].position_error_m;
+    assert!(
+        (first - 0.1_f64.hypot(0.1)).abs() < 1e-4,
+        "seeded start {first} m off"
+    );
+    let err = g
+        .solve_flat_from(&start, &near, Some(&solved[..2]))
+        .unwrap_err();
+    assert!(err.to_string().contains("parameter"), "{err}");
+}
