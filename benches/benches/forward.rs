@@ -6,8 +6,10 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use roughtraj_actuator::Actuation;
-use roughtraj_benches::setup::{CRATER_GOAL, crater, origin, rocky7_generator, rocky7_settler};
-use roughtraj_forward::{Integrator, SimOptions, Simulator};
+use roughtraj_benches::setup::{
+    ActuatorVariant, CRATER_GOAL, crater, origin, rocky7_generator, rocky7_settler,
+};
+use roughtraj_forward::{Controls, Integrator, SimOptions, Simulator};
 
 fn forward_crater(c: &mut Criterion) {
     let terrain = crater().expect("valid crater");
@@ -48,5 +50,51 @@ fn forward_crater(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, forward_crater);
+/// The default model (RK4) with and without exact derivatives (tangent propagation), ideal
+/// actuators and lag + slip: the cost of one `simulate_terminal_jacobian` against one
+/// `simulate_terminal` of the same controls and step count.
+fn forward_crater_jacobian(c: &mut Criterion) {
+    let terrain = crater().expect("valid crater");
+    let start = origin(1.0);
+    let solution = rocky7_generator(Actuation::rocky7_ideal())
+        .expect("generator")
+        .generate(&terrain, &start, &CRATER_GOAL)
+        .expect("the crater solve converges");
+    let controls = *solution.controls();
+    let mut group = c.benchmark_group("forward/crater_default");
+    for variant in [ActuatorVariant::Ideal, ActuatorVariant::LagAndSlip] {
+        let actuation = variant.actuation().expect("actuation");
+        let mut sim =
+            Simulator::new(rocky7_settler(), actuation, SimOptions::default()).expect("sim");
+        let steps = sim.step_count(&terrain, &controls).expect("steps");
+        eprintln!(
+            "forward/crater_default/{variant:?}: {steps} steps, {} parameters",
+            controls.params().len()
+        );
+        group.throughput(Throughput::Elements(steps as u64));
+        group.bench_function(format!("{variant:?}/terminal"), |b| {
+            b.iter(|| {
+                black_box(sim.simulate_terminal(
+                    &terrain,
+                    &start,
+                    black_box(&controls),
+                    Some(steps),
+                ))
+            })
+        });
+        group.bench_function(format!("{variant:?}/terminal_jacobian"), |b| {
+            b.iter(|| {
+                black_box(sim.simulate_terminal_jacobian(
+                    &terrain,
+                    &start,
+                    black_box(&controls),
+                    Some(steps),
+                ))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, forward_crater, forward_crater_jacobian);
 criterion_main!(benches);

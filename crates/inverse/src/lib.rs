@@ -38,7 +38,7 @@
 //! roughtraj_forward's `simulate_terminal_jacobian`), so one simulation per Newton step yields
 //! residual and Jacobian, and Newton converges quadratically (the final error is typically
 //! micrometres where the surrogate stops just inside the tolerance). Each such simulation costs
-//! ~1.3–1.6× a plain one (a settle sensitivity per settle); on the §6.1 crater it takes the same
+//! ~1.5× a plain one (a settle sensitivity per settle); on the §6.1 crater it takes the same
 //! or one fewer iteration than the surrogate and 10–30% more instructions
 //! (docs/performance.md), so the surrogate stays the default.
 //!
