@@ -80,19 +80,25 @@
 //! println!("{} iterations", solution.stage.iterations);
 //! ```
 
+mod error;
 mod generate;
 mod goal;
 mod guess;
+mod options;
 pub mod planar;
 mod problem;
+mod solution;
+mod stage;
 
-pub use generate::{
-    FlatMiss, Generator, GeneratorOptions, IntegrationEstimate, InverseError, IterationSummary,
-    JacobianStrategy, Solution, SpeedFreedom, Stage, observed_order,
-};
+pub use error::{InverseError, StageKind};
+pub use generate::Generator;
 pub use goal::{Component, Constraints, Goal, TerminalError, Tolerances};
 pub use guess::{FlatGuess, arc_length_heuristic, flat_guess};
+pub use options::{GeneratorOptions, JacobianStrategy, SpeedFreedom};
 pub use planar::FlatModel;
 pub use roughtraj_newton::Termination;
+pub use solution::{
+    FlatMiss, IntegrationEstimate, IterationSummary, Solution, Stage, observed_order,
+};
 
 pub use roughtraj_forward as forward;

@@ -58,9 +58,9 @@ use roughtraj_newton::{
     FixedSolver, IterationRecord, JacobianMut, Problem, SolveError, Solver, SolverOptions,
 };
 
-use crate::generate::{InverseError, IterationSummary, Stage};
 use crate::goal::{Component, Goal, TerminalError, Tolerances};
 use crate::problem::MAX_CONSTRAINTS;
+use crate::{InverseError, IterationSummary, Stage, StageKind};
 
 /// The model the flat (2D) stage solves on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -783,7 +783,7 @@ pub(crate) fn solve_flat_stage(
     let mut history: Vec<IterationSummary> = Vec::with_capacity(8);
     let observer = |r: &IterationRecord<'_>| history.push(IterationSummary::of(r, xy));
     let solver_error = |e: roughtraj_newton::OptionsError| InverseError::Solver {
-        stage: "flat",
+        stage: StageKind::Flat,
         message: e.to_string(),
     };
     let mut p = [0.0; MAX_PARAMS];
@@ -806,7 +806,7 @@ pub(crate) fn solve_flat_stage(
         }
         Err(e) => {
             return Err(InverseError::Solver {
-                stage: "flat",
+                stage: StageKind::Flat,
                 message: e.to_string(),
             });
         }

@@ -1,0 +1,103 @@
+//! Why trajectory generation failed.
+
+use roughtraj_forward::ForwardError;
+use roughtraj_newton::Termination;
+
+use crate::{IntegrationEstimate, Solution};
+
+/// Which of the two Newton solves a report or an error is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StageKind {
+    /// The flat-ground, ideal-actuator (2D) solve that seeds the 3D one.
+    Flat,
+    /// The full-model (3D) solve on the terrain.
+    Full,
+}
+
+impl std::fmt::Display for StageKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Flat => "flat",
+            Self::Full => "3D",
+        })
+    }
+}
+
+/// Why trajectory generation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum InverseError {
+    /// A goal or start component is NaN or infinite.
+    #[error("the goal or start has a non-finite component `{field}`")]
+    NonFinite {
+        /// The offending field.
+        field: &'static str,
+    },
+    /// The goal cannot be approached by the primitive (e.g. zero mean speed, goal at the start).
+    #[error("no initial guess for this goal: {reason}")]
+    NoInitialGuess {
+        /// Why.
+        reason: &'static str,
+    },
+    /// The options are invalid.
+    #[error("invalid generator option `{field}`: {reason}")]
+    InvalidOption {
+        /// The option.
+        field: &'static str,
+        /// What a valid value is.
+        reason: &'static str,
+    },
+    /// No component is constrained.
+    #[error("no terminal component is constrained; constrain at least one of x, y, yaw, omega, v")]
+    NothingConstrained,
+    /// The forward model failed at the initial point of a solve (e.g. the guess leaves the map).
+    #[error("the {stage} solve could not start: {source}")]
+    Start {
+        /// Which solve.
+        stage: StageKind,
+        /// The forward model's error.
+        source: Box<ForwardError>,
+    },
+    /// The Newton solver rejected its set-up.
+    #[error("the {stage} Newton solver could not run: {message}")]
+    Solver {
+        /// Which solve.
+        stage: StageKind,
+        /// The solver's message.
+        message: String,
+    },
+    /// The solution converged in the forward model, but the model's integration error is
+    /// estimated above the tolerances (raised only with
+    /// `GeneratorOptions::reject_integration_error`); the solution is attached.
+    #[error(
+        "the plan meets the tolerances in the discretised model, but its integration error is estimated at {:.2e} m and {:.2e} rad (n = {} steps), above the tolerances; use smaller steps (`max_ds_m`, `max_dt_s`) or a higher-order integrator",
+        estimate.position_m, estimate.yaw_rad, estimate.steps
+    )]
+    IntegrationError {
+        /// The estimate.
+        estimate: IntegrationEstimate,
+        /// The solution.
+        solution: Box<Solution>,
+    },
+    /// The closed-form flat model could not evaluate the flat solve's initial point.
+    #[error("the flat solve could not start on the closed-form flat model: {source}")]
+    FlatModel {
+        /// The model's error.
+        source: crate::planar::PlanarError,
+    },
+    /// The solve ran but did not converge: the best iterate is attached.
+    #[error(
+        "the {stage} solve did not converge ({termination:?} after {iterations} iterations); best terminal error: x {:.4} m, y {:.4} m, yaw {:.4} rad, omega {:.4} rad/s, v {:.4} m/s",
+        best.error().x, best.error().y, best.error().yaw, best.error().omega, best.error().v
+    )]
+    NotConverged {
+        /// Which solve.
+        stage: StageKind,
+        /// Why the solver stopped.
+        termination: Termination,
+        /// Iterations taken.
+        iterations: usize,
+        /// The best iterate: its controls, error and trajectory.
+        best: Box<Solution>,
+    },
+}
