@@ -9,6 +9,8 @@ use roughtraj_forward::{
     TerminalJacobian, VehicleState,
 };
 use roughtraj_newton::{JacobianMut, Problem};
+
+use crate::JacobianStrategy;
 use roughtraj_suspension::Suspension;
 use roughtraj_terrain::Terrain;
 
@@ -32,22 +34,31 @@ struct Approximation {
     r: [f64; MAX_CONSTRAINTS],
 }
 
-/// How the problem computes Jacobians.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Strategy {
+/// Where the problem's Jacobians come from ([`JacobianStrategy`]), with each source's state.
+// One value per solve, updated in place: the variants' sizes do not matter (boxing them would
+// allocate per Newton iteration instead).
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy)]
+enum JacobianSource {
     /// Forward differences of the full model every time.
-    Exact,
+    FiniteDifference,
     /// Forward differences at the first call, then Broyden's rank-one updates from each
-    /// accepted step; exact again when progress stalls or a step fails.
-    Broyden,
+    /// accepted step; exact again when progress stalls or a step fails. The last Jacobian
+    /// handed out, where, and the residuals there.
+    Broyden { last: Option<Approximation> },
     /// Forward differences of the frozen-attitude model at p: the attitudes the full simulation
     /// at p recorded, replayed step by step (no settles). Exact when progress stalls, a step
     /// fails, or no recording at p is at hand (the 3D solve records every residual evaluation,
-    /// so in practice only the first two apply).
-    Surrogate,
+    /// so in practice only the first two apply). The residuals where it last handed one out.
+    Surrogate {
+        last_r: Option<[f64; MAX_CONSTRAINTS]>,
+    },
     /// Exact derivatives of the full model by tangent propagation: every residual evaluation
     /// runs the tangent simulation, so the Jacobian at an accepted point costs nothing more.
-    Sensitivity,
+    /// The exact Jacobian of the last residual evaluation, and where.
+    Sensitivity {
+        last: Option<([f64; MAX_PARAMS], TerminalJacobian)>,
+    },
 }
 
 /// A residual evaluation whose result is already known (the drive of the flat solution).
@@ -73,14 +84,11 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     pub fd_effect: f64,
     pub min_duration: f64,
     /// How Jacobians are obtained.
-    strategy: Strategy,
-    /// The surrogate strategy: the residuals where it last handed out a Jacobian.
-    surrogate_r: Option<[f64; MAX_CONSTRAINTS]>,
+    source: JacobianSource,
     /// Tolerances of the components, for the progress test.
     tolerances: [f64; MAX_CONSTRAINTS],
     /// The result of the first residual evaluation, if known beforehand.
     known: Option<KnownEvaluation>,
-    approximation: Option<Approximation>,
     exact_next: bool,
     approximate_out: bool,
     steps: usize,
@@ -96,8 +104,6 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     attitudes_p: Option<[f64; MAX_PARAMS]>,
     /// Simulations run the frozen-attitude model (while the surrogate is differentiated).
     replaying: bool,
-    /// The sensitivity strategy: the exact Jacobian of the last residual evaluation, where.
-    sensitivity: Option<([f64; MAX_PARAMS], TerminalJacobian)>,
     /// Forward simulations run.
     pub evaluations: usize,
     /// Jacobians by finite differences of the full model.
@@ -138,11 +144,9 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
             controls,
             fd_effect,
             min_duration,
-            strategy: Strategy::Exact,
-            surrogate_r: None,
+            source: JacobianSource::FiniteDifference,
             tolerances: tol,
             known: None,
-            approximation: None,
             exact_next: false,
             approximate_out: false,
             steps: 0,
@@ -155,7 +159,6 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
             attitudes: Vec::new(),
             attitudes_p: None,
             replaying: false,
-            sensitivity: None,
             evaluations: 0,
             exact_jacobians: 0,
             approximate_jacobians: 0,
@@ -163,22 +166,22 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         }
     }
 
-    /// Use Broyden updates between exact Jacobians (see [`Strategy::Broyden`]).
-    pub fn with_broyden(mut self) -> Self {
-        self.strategy = Strategy::Broyden;
+    /// Obtain Jacobians by `strategy` (see [`JacobianSource`]).
+    pub fn with_jacobian(mut self, strategy: JacobianStrategy) -> Self {
+        self.source = match strategy {
+            JacobianStrategy::FiniteDifference => JacobianSource::FiniteDifference,
+            JacobianStrategy::Broyden => JacobianSource::Broyden { last: None },
+            JacobianStrategy::Surrogate => JacobianSource::Surrogate { last_r: None },
+            JacobianStrategy::Sensitivity => JacobianSource::Sensitivity { last: None },
+        };
         self
     }
 
-    /// Use the surrogate model's Jacobians (see [`Strategy::Surrogate`]).
-    pub fn with_surrogate(mut self) -> Self {
-        self.strategy = Strategy::Surrogate;
-        self
-    }
-
-    /// Use exact derivatives by tangent propagation (see [`Strategy::Sensitivity`]).
-    pub fn with_sensitivity(mut self) -> Self {
-        self.strategy = Strategy::Sensitivity;
-        self
+    /// The exact Jacobian the last residual evaluation computed (sensitivity source only).
+    fn set_sensitivity(&mut self, value: Option<([f64; MAX_PARAMS], TerminalJacobian)>) {
+        if let JacobianSource::Sensitivity { last } = &mut self.source {
+            *last = value;
+        }
     }
 
     /// The first residual evaluation at `known.p` takes `known.state` instead of simulating.
@@ -234,7 +237,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         at[..p.len()].copy_from_slice(p);
         let state = match known {
             Some(k) => {
-                self.sensitivity = k.jacobian.map(|j| (at, j));
+                self.set_sensitivity(k.jacobian.map(|j| (at, j)));
                 self.attitudes = k.attitudes;
                 self.attitudes_p = (!self.attitudes.is_empty()).then_some(at);
                 k.state
@@ -248,11 +251,13 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
                     &self.attitudes,
                 )?
             }
-            None if self.strategy == Strategy::Sensitivity && steps.is_none() => {
+            None if matches!(self.source, JacobianSource::Sensitivity { .. })
+                && steps.is_none() =>
+            {
                 // A residual evaluation: simulate with tangents, so the Jacobian at this point
                 // (if the solver accepts it) is already known.
                 self.evaluations += 1;
-                self.sensitivity = None;
+                self.set_sensitivity(None);
                 let jacobian = if record {
                     self.recorded_p = None;
                     self.attitudes_p = None;
@@ -280,7 +285,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
                         Some(n),
                     )?
                 };
-                self.sensitivity = Some((at, jacobian));
+                self.set_sensitivity(Some((at, jacobian)));
                 jacobian.state
             }
             None => {
@@ -455,10 +460,12 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         m: usize,
     ) -> Result<JacobianBuffer, ForwardError> {
         self.exact_jacobians += 1;
-        let cached = self
-            .sensitivity
-            .filter(|(at, _)| at.get(..p.len()) == Some(p))
-            .map(|(_, j)| j);
+        let cached = match self.source {
+            JacobianSource::Sensitivity { last } => last
+                .filter(|(at, _)| at.get(..p.len()) == Some(p))
+                .map(|(_, j)| j),
+            _ => None,
+        };
         let jacobian = match cached {
             Some(j) => j,
             None => {
@@ -497,7 +504,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         Ok(b)
     }
 
-    /// The surrogate strategy's Jacobian at `p` (see [`Strategy::Surrogate`]) and whether it is
+    /// The surrogate strategy's Jacobian at `p` (see [`JacobianSource::Surrogate`]) and whether it is
     /// approximate.
     fn surrogate_jacobian(
         &mut self,
@@ -505,13 +512,19 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         m: usize,
         force_exact: bool,
     ) -> Result<(JacobianBuffer, bool), ForwardError> {
-        let trusted = !force_exact && self.progressing(self.surrogate_r.as_ref());
+        let previous = match self.source {
+            JacobianSource::Surrogate { last_r } => last_r,
+            _ => None,
+        };
+        let trusted = !force_exact && self.progressing(previous.as_ref());
         let surrogate = if trusted {
             self.surrogate_at(p, m)?
         } else {
             None
         };
-        self.surrogate_r = Some(self.last_r);
+        if let JacobianSource::Surrogate { last_r } = &mut self.source {
+            *last_r = Some(self.last_r);
+        }
         match surrogate {
             Some(j) => Ok((j, true)),
             None => Ok((self.exact(p, m)?, false)),
@@ -581,12 +594,11 @@ impl<S: Suspension, A: ActuationModel, T: Terrain + ?Sized> Problem
         let m = self.n_components;
         let n = p.len();
         let force_exact = std::mem::take(&mut self.exact_next);
-        let (buffer, approximate) = match self.strategy {
-            Strategy::Exact => (self.exact(p, m)?, false),
-            Strategy::Sensitivity => (self.sensitivity_jacobian(p, m)?, false),
-            Strategy::Surrogate => self.surrogate_jacobian(p, m, force_exact)?,
-            Strategy::Broyden => {
-                let previous = self.approximation;
+        let (buffer, approximate) = match self.source {
+            JacobianSource::FiniteDifference => (self.exact(p, m)?, false),
+            JacobianSource::Sensitivity { .. } => (self.sensitivity_jacobian(p, m)?, false),
+            JacobianSource::Surrogate { .. } => self.surrogate_jacobian(p, m, force_exact)?,
+            JacobianSource::Broyden { last: previous } => {
                 let approximate = if force_exact {
                     None
                 } else {
@@ -607,11 +619,13 @@ impl<S: Suspension, A: ActuationModel, T: Terrain + ?Sized> Problem
                 };
                 let mut at = [0.0; MAX_PARAMS];
                 at[..n].copy_from_slice(p);
-                self.approximation = Some(Approximation {
-                    jacobian: result.0,
-                    p: at,
-                    r: self.last_r,
-                });
+                self.source = JacobianSource::Broyden {
+                    last: Some(Approximation {
+                        jacobian: result.0,
+                        p: at,
+                        r: self.last_r,
+                    }),
+                };
                 result
             }
         };

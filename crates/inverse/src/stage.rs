@@ -92,12 +92,7 @@ pub(crate) fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized
         min_duration,
     )
     .with_known(known);
-    problem = match jacobian {
-        JacobianStrategy::FiniteDifference => problem,
-        JacobianStrategy::Broyden => problem.with_broyden(),
-        JacobianStrategy::Surrogate => problem.with_surrogate(),
-        JacobianStrategy::Sensitivity => problem.with_sensitivity(),
-    };
+    problem = problem.with_jacobian(jacobian);
     if record {
         problem = problem.recording();
     }
