@@ -221,6 +221,30 @@ impl Trajectory {
     }
 }
 
+/// Where a simulation's attitude (roll, pitch) comes from: the one switch between the 3D
+/// model, the frozen-attitude surrogate and the flat (2D) model.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum AttitudeSource<'a> {
+    /// Settle the suspension on the terrain at every stage.
+    Settle,
+    /// Replay recorded attitudes (step k sees entry k; stages interpolate towards k + 1); the
+    /// terrain is not queried.
+    Replay(&'a [Attitude]),
+    /// Level: attitude zero, z = 0; the terrain is not queried.
+    Level,
+}
+
+impl<'a> AttitudeSource<'a> {
+    /// The source a simulation with `options` uses: [`TerrainMode::Flat`] makes a settling
+    /// simulation level.
+    pub(crate) fn for_options(self, options: &SimOptions) -> AttitudeSource<'a> {
+        match (self, options.terrain_mode) {
+            (Self::Settle, TerrainMode::Flat) => Self::Level,
+            (source, _) => source,
+        }
+    }
+}
+
 /// Wraps an angle to (−π, π].
 pub fn wrap_angle(angle: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
@@ -279,8 +303,6 @@ pub struct Simulator<S: Suspension, A: ActuationModel> {
     pub(crate) actuation: A,
     pub(crate) options: SimOptions,
     pub(crate) steering: [f64; MAX_WHEELS],
-    /// Set while a frozen-attitude replay runs (no settles).
-    pub(crate) replaying: bool,
 }
 
 impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
@@ -296,7 +318,6 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             actuation,
             options,
             steering: [0.0; MAX_WHEELS],
-            replaying: false,
         })
     }
 
@@ -391,7 +412,14 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         controls: &C,
         steps: Option<usize>,
     ) -> Result<VehicleState, ForwardError> {
-        self.run(terrain, start, controls, steps, None, &mut |_| {})
+        self.run(
+            terrain,
+            start,
+            controls,
+            steps,
+            AttitudeSource::Settle,
+            &mut |_| {},
+        )
     }
 
     /// Simulates the *frozen-attitude* model and returns the terminal state: the suspension is
@@ -416,7 +444,14 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             return Err(ForwardError::NoAttitudes);
         }
         let flat = Plane::FLAT;
-        self.run(&flat, start, controls, steps, Some(attitudes), &mut |_| {})
+        self.run(
+            &flat,
+            start,
+            controls,
+            steps,
+            AttitudeSource::Replay(attitudes),
+            &mut |_| {},
+        )
     }
 
     /// Simulates and hands every sample (the start included) to `sink` as it is computed;
@@ -430,7 +465,14 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         steps: Option<usize>,
         sink: &mut dyn FnMut(&VehicleState),
     ) -> Result<VehicleState, ForwardError> {
-        self.run(terrain, start, controls, steps, None, sink)
+        self.run(
+            terrain,
+            start,
+            controls,
+            steps,
+            AttitudeSource::Settle,
+            sink,
+        )
     }
 
     /// Simulates and records every step.
@@ -446,9 +488,14 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             None => self.step_count(terrain, controls)?,
         };
         let mut samples = Vec::with_capacity(n + 1);
-        self.run(terrain, start, controls, Some(n), None, &mut |s| {
-            samples.push(*s)
-        })?;
+        self.run(
+            terrain,
+            start,
+            controls,
+            Some(n),
+            AttitudeSource::Settle,
+            &mut |s| samples.push(*s),
+        )?;
         let suspension = self.settler.suspension();
         Ok(Trajectory {
             samples,
@@ -460,12 +507,13 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
     pub(crate) fn settle<T: Terrain + ?Sized>(
         &mut self,
         terrain: &T,
+        source: AttitudeSource<'_>,
         pose: Pose3,
         seed: Option<&Configuration>,
         step: usize,
         t: f64,
     ) -> Result<Option<Configuration>, ForwardError> {
-        if self.options.terrain_mode == TerrainMode::Flat || self.replaying {
+        if !matches!(source, AttitudeSource::Settle) {
             return Ok(None);
         }
         let n_wheels = self.settler.suspension().wheel_count();
@@ -494,7 +542,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         start: &StartState,
         controls: &C,
         steps: Option<usize>,
-        replay: Option<&[Attitude]>,
+        source: AttitudeSource<'_>,
         sink: &mut dyn FnMut(&VehicleState),
     ) -> Result<VehicleState, ForwardError> {
         let p = start.pose;
@@ -526,10 +574,12 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                 source,
             })?;
         let integrator = self.options.integrator;
-        self.replaying = replay.is_some();
+        let source = source.for_options(&self.options);
         // The attitude of step k at fraction w of it: the settled one, or the replayed one.
         let replayed = |k: usize, w: f64| -> Option<Attitude> {
-            let a = replay?;
+            let AttitudeSource::Replay(a) = source else {
+                return None;
+            };
             let at = |i: usize| a.get(i).or(a.last()).copied().unwrap_or_default();
             let (a0, a1) = (at(k), at(k + 1));
             Some(if w == 0.0 {
@@ -541,9 +591,9 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                 }
             })
         };
-        let result = self.run_steps(terrain, start, controls, n, dt, integrator, &replayed, sink);
-        self.replaying = false;
-        result
+        self.run_steps(
+            terrain, start, controls, n, dt, integrator, source, &replayed, sink,
+        )
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -555,6 +605,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         n: usize,
         dt: f64,
         integrator: Integrator,
+        source: AttitudeSource<'_>,
         replayed: &dyn Fn(usize, f64) -> Option<Attitude>,
         sink: &mut dyn FnMut(&VehicleState),
     ) -> Result<VehicleState, ForwardError> {
@@ -568,7 +619,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         };
         // The settled configuration lives in `state` only (it seeds the next settle): no copies
         // of it beyond the one into each sample.
-        let config = self.settle(terrain, pose, start.seed.as_ref(), 0, 0.0)?;
+        let config = self.settle(terrain, source, pose, start.seed.as_ref(), 0, 0.0)?;
         // The actuators start in steady state at the start velocity; with slip the ground
         // velocity they achieve at t = 0⁺ is a fraction of it.
         let mut u = start.velocity;
@@ -619,7 +670,8 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .map_err(actuation_error(k + 1, tm))?;
                     let r1 = rate(pose, attitude, u);
                     let pm = advance(pose, r1, 0.5 * h);
-                    let cm = self.settle(terrain, pm, state.configuration.as_ref(), k + 1, tm)?;
+                    let cm =
+                        self.settle(terrain, source, pm, state.configuration.as_ref(), k + 1, tm)?;
                     let am = replayed(k, 0.5).unwrap_or_else(|| attitude_of(cm.as_ref()));
                     let r2 = rate(pm, am, um);
                     let u1 = self
@@ -635,11 +687,12 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .map_err(actuation_error(k + 1, tm))?;
                     let k1 = rate(pose, attitude, u);
                     let p2 = advance(pose, k1, 0.5 * h);
-                    let c2 = self.settle(terrain, p2, state.configuration.as_ref(), k + 1, tm)?;
+                    let c2 =
+                        self.settle(terrain, source, p2, state.configuration.as_ref(), k + 1, tm)?;
                     let a2 = replayed(k, 0.5).unwrap_or_else(|| attitude_of(c2.as_ref()));
                     let k2 = rate(p2, a2, um);
                     let p3 = advance(pose, k2, 0.5 * h);
-                    let c3 = self.settle(terrain, p3, c2.as_ref(), k + 1, tm)?;
+                    let c3 = self.settle(terrain, source, p3, c2.as_ref(), k + 1, tm)?;
                     let a3 = replayed(k, 0.5).unwrap_or_else(|| attitude_of(c3.as_ref()));
                     let k3 = rate(p3, a3, um);
                     let u1 = self
@@ -647,7 +700,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .step(h - 0.5 * h, cmd1, a3)
                         .map_err(actuation_error(k + 1, t1))?;
                     let p4 = advance(pose, k3, h);
-                    let c4 = self.settle(terrain, p4, c3.as_ref(), k + 1, t1)?;
+                    let c4 = self.settle(terrain, source, p4, c3.as_ref(), k + 1, t1)?;
                     let a4 = replayed(k, 1.0).unwrap_or_else(|| attitude_of(c4.as_ref()));
                     let k4 = rate(p4, a4, u1);
                     let r = Rate {
@@ -663,7 +716,14 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                 return Err(ForwardError::NonFiniteState { step: k + 1, t: t1 });
             }
             pose = next;
-            let config = self.settle(terrain, pose, state.configuration.as_ref(), k + 1, t1)?;
+            let config = self.settle(
+                terrain,
+                source,
+                pose,
+                state.configuration.as_ref(),
+                k + 1,
+                t1,
+            )?;
             u = u1;
             state = make_state(t1, pose, config, cmd1, u, state.arc_length + ds, k + 1);
             sink(&state);

@@ -32,7 +32,9 @@ use roughtraj_actuator::{ActuationModel, Attitude, BodyVelocity, InputTangents};
 use roughtraj_suspension::{Configuration, MAX_WHEELS, Suspension};
 use roughtraj_terrain::Terrain;
 
-use crate::simulate::{Pose3, Rate, advance, attitude_of, make_state, map_settle_error, rate};
+use crate::simulate::{
+    AttitudeSource, Pose3, Rate, advance, attitude_of, make_state, map_settle_error, rate,
+};
 use crate::{
     Controls, ForwardError, Integrator, MAX_PARAMS, Simulator, StartState, TerrainMode,
     VehicleState,
@@ -248,7 +250,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                 t: 0.0,
                 source,
             })?;
-        self.replaying = false;
+        let source = AttitudeSource::Settle.for_options(&self.options);
         let dt = t_f / n as f64;
         let integrator = self.options.integrator;
         let actuation_error =
@@ -260,7 +262,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             yaw: p.yaw,
         };
         let mut pose_dot = PoseDot::ZERO;
-        let config = self.settle(terrain, pose, start.seed.as_ref(), 0, 0.0)?;
+        let config = self.settle(terrain, source, pose, start.seed.as_ref(), 0, 0.0)?;
         let attitude0 = attitude_of(config.as_ref());
         // The start pose and the reset actuators do not depend on the parameters.
         let zero_attitudes = [Attitude::default(); MAX_PARAMS];
@@ -338,7 +340,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let r1_dot = rate_dot(pose, attitude, u, &pose_dot, &attitude_dot, &u_dot, np);
                     let pm = advance(pose, r1, 0.5 * h);
                     let pm_dot = pose_dot.advance(&r1_dot, r1, 0.5 * h, &half_dot, np);
-                    let cm = self.settle(terrain, pm, config.as_ref(), k + 1, tm)?;
+                    let cm = self.settle(terrain, source, pm, config.as_ref(), k + 1, tm)?;
                     let am = attitude_of(cm.as_ref());
                     let am_dot =
                         self.attitude_tangent(terrain, cm.as_ref(), pm, &pm_dot, np, k + 1, tm)?;
@@ -385,7 +387,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let k1_dot = rate_dot(pose, attitude, u, &pose_dot, &attitude_dot, &u_dot, np);
                     let p2 = advance(pose, k1, 0.5 * h);
                     let p2_dot = pose_dot.advance(&k1_dot, k1, 0.5 * h, &half_dot, np);
-                    let c2 = self.settle(terrain, p2, config.as_ref(), k + 1, tm)?;
+                    let c2 = self.settle(terrain, source, p2, config.as_ref(), k + 1, tm)?;
                     let a2 = attitude_of(c2.as_ref());
                     let a2_dot =
                         self.attitude_tangent(terrain, c2.as_ref(), p2, &p2_dot, np, k + 1, tm)?;
@@ -393,7 +395,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let k2_dot = rate_dot(p2, a2, um, &p2_dot, &a2_dot, &um_dot, np);
                     let p3 = advance(pose, k2, 0.5 * h);
                     let p3_dot = pose_dot.advance(&k2_dot, k2, 0.5 * h, &half_dot, np);
-                    let c3 = self.settle(terrain, p3, c2.as_ref(), k + 1, tm)?;
+                    let c3 = self.settle(terrain, source, p3, c2.as_ref(), k + 1, tm)?;
                     let a3 = attitude_of(c3.as_ref());
                     let a3_dot =
                         self.attitude_tangent(terrain, c3.as_ref(), p3, &p3_dot, np, k + 1, tm)?;
@@ -415,7 +417,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .map_err(actuation_error(k + 1, t1))?;
                     let p4 = advance(pose, k3, h);
                     let p4_dot = pose_dot.advance(&k3_dot, k3, h, &h_dot, np);
-                    let c4 = self.settle(terrain, p4, c3.as_ref(), k + 1, t1)?;
+                    let c4 = self.settle(terrain, source, p4, c3.as_ref(), k + 1, t1)?;
                     let a4 = attitude_of(c4.as_ref());
                     let a4_dot =
                         self.attitude_tangent(terrain, c4.as_ref(), p4, &p4_dot, np, k + 1, t1)?;
@@ -441,7 +443,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             }
             pose = next;
             pose_dot = next_dot;
-            let config = self.settle(terrain, pose, config.as_ref(), k + 1, t1)?;
+            let config = self.settle(terrain, source, pose, config.as_ref(), k + 1, t1)?;
             attitude_dot =
                 self.attitude_tangent(terrain, config.as_ref(), pose, &pose_dot, np, k + 1, t1)?;
             u = u1;
