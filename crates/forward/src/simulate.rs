@@ -487,7 +487,8 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             Some(n) => n,
             None => self.step_count(terrain, controls)?,
         };
-        let mut samples = Vec::with_capacity(n + 1);
+        // Reserve for a typical trajectory only; a huge step count grows the vector as it runs.
+        let mut samples = Vec::with_capacity((n + 1).min(1 << 16));
         self.run(
             terrain,
             start,

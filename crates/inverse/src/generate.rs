@@ -454,7 +454,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         // Jacobian, from the same simulation.
         let (trajectory, jacobian) = if self.options.jacobian == JacobianStrategy::Sensitivity {
             let steps = self.full.step_count(terrain, controls)?;
-            let mut samples = Vec::with_capacity(steps + 1);
+            let mut samples = Vec::with_capacity((steps + 1).min(1 << 16));
             let jacobian = self.full.simulate_with_jacobian(
                 terrain,
                 start,

@@ -107,7 +107,8 @@ pub enum SolveError<E: std::error::Error + 'static> {
     /// both probe directions of one parameter failed). The parameters passed to the solver hold
     /// the best iterate found so far.
     #[error(
-        "the Jacobian could not be evaluated at iteration {iteration} (parameter {param:?}); use smaller finite-difference steps or keep the iterate away from the problem's domain edge: {source}"
+        "the Jacobian could not be evaluated at iteration {iteration} ({}); use smaller finite-difference steps or keep the iterate away from the problem's domain edge: {source}",
+        jacobian_failure_site(*.param)
     )]
     Jacobian {
         /// Iteration at which the Jacobian was needed.
@@ -118,4 +119,12 @@ pub enum SolveError<E: std::error::Error + 'static> {
         #[source]
         source: E,
     },
+}
+
+/// Where a Jacobian evaluation failed, for [`SolveError::Jacobian`]'s message.
+fn jacobian_failure_site(param: Option<usize>) -> String {
+    match param {
+        Some(j) => format!("both finite-difference probes of parameter {j} failed"),
+        None => "the analytic Jacobian failed".to_string(),
+    }
 }

@@ -111,7 +111,14 @@ impl Solver {
         }
         .fill(&s.options);
         if s.options.record_history {
-            let records = s.options.max_iterations.saturating_add(1);
+            // Reserve for a typical solve only: a huge iteration budget must not allocate its
+            // whole history up front (the vectors grow if a solve really runs that long).
+            const RESERVED_RECORDS: usize = 256;
+            let records = s
+                .options
+                .max_iterations
+                .saturating_add(1)
+                .min(RESERVED_RECORDS);
             s.history.reserve_exact(records);
             s.history_params.reserve_exact(records.saturating_mul(n));
             s.history_residuals.reserve_exact(records.saturating_mul(m));

@@ -84,14 +84,41 @@ fn jacobian_failure_on_both_sides_is_a_typed_error_and_keeps_the_best_iterate() 
         .unwrap()
         .solve(&mut prob, &mut p)
     {
-        Err(SolveError::Jacobian {
-            iteration: 0,
-            param: Some(0),
-            source: OffMap(_),
-        }) => {}
+        Err(
+            e @ SolveError::Jacobian {
+                iteration: 0,
+                param: Some(0),
+                source: OffMap(_),
+            },
+        ) => {
+            let message = e.to_string();
+            assert!(
+                message.contains("probes of parameter 0 failed") && !message.contains("Some"),
+                "{message}"
+            );
+        }
         other => panic!("{other:?}"),
     }
     assert_eq!(p, [1.0]);
+}
+
+/// A huge iteration budget with history recording must not allocate the whole history up
+/// front (it once asked for ~48 GB and aborted): the solver is built, and a solve records
+/// only the iterations it takes.
+#[test]
+fn a_huge_iteration_budget_allocates_nothing_up_front() {
+    let mut options = SolverOptions::uniform(1, 1e-12);
+    options.max_iterations = usize::MAX;
+    options.record_history = true;
+    let mut solver = Solver::new(1, 1, options).unwrap();
+    let mut prob = FnProblem::new(1, 1, |p: &[f64], r: &mut [f64]| -> Result<(), Infallible> {
+        r[0] = p[0] * p[0] - 4.0;
+        Ok(())
+    });
+    let mut p = [3.0];
+    let report = solver.solve(&mut prob, &mut p).unwrap();
+    assert_eq!(report.termination, Termination::Converged);
+    assert!((p[0] - 2.0).abs() < 1e-9);
 }
 
 #[test]
