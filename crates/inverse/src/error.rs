@@ -87,10 +87,14 @@ pub enum InverseError {
     },
     /// The solve ran but did not converge: the best iterate is attached.
     #[error(
-        "the {stage} solve did not converge ({termination:?} after {iterations} iterations); best terminal error: x {:.4} m, y {:.4} m, yaw {:.4} rad, omega {:.4} rad/s, v {:.4} m/s",
-        best.error().x, best.error().y, best.error().yaw, best.error().omega, best.error().v
+        "the {stage} solve did not converge ({termination:?} after {iterations} iterations); best terminal error: x {:.4} m, y {:.4} m, yaw {:.4} rad, omega {:.4} rad/s, v {:.4} m/s{}",
+        best.error().x, best.error().y, best.error().yaw, best.error().omega, best.error().v,
+        hint.map_or(String::new(), |h| format!(" ({h})"))
     )]
     NotConverged {
+        /// A suggestion for what to change, when the failure has a recognisable cause (e.g. a
+        /// goal behind the start with forward speeds).
+        hint: Option<&'static str>,
         /// Which solve.
         stage: StageKind,
         /// Why the solver stopped.

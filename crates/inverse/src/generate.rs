@@ -20,6 +20,16 @@ use crate::{
     SpeedFreedom, Stage, StageKind, observed_order,
 };
 
+/// The hint for a failed forward plan to a goal behind the start: a cubic yaw-rate profile
+/// driven forwards must loop around to reach it, which it rarely can; backing up can.
+fn behind_hint(start: &StartState, goal: &Goal) -> Option<&'static str> {
+    (start.velocity.v > 0.0 && goal.v >= 0.0 && goal.x < 0.0 && goal.x.abs() > goal.y.abs())
+        .then_some(
+            "the goal is behind the start and the speeds are forward: a forward plan would have \
+             to loop around to it; give negative start and goal speeds (v < 0) to back up to it",
+        )
+}
+
 /// A flat solve that did not converge still seeds the 3D solve if its position error is at
 /// most this fraction of the goal distance; farther off it is reported as the failure.
 const FLAT_SEED_MAX_MISS: f64 = 0.25;
@@ -144,8 +154,9 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             start.velocity.omega,
         )
         .ok_or(InverseError::NoInitialGuess {
-            reason: "the goal is at the start, or the mean of v0 and v_f is not positive \
-                     (the linear speed profile cannot reach it)",
+            reason: "the goal is at the start, the start and goal speeds are both zero, or \
+                     they have opposite signs (a cusp, where the vehicle stops and the steering \
+                     is undetermined: plan the forward and the reverse legs separately)",
         })?;
         let mut controls = PolynomialControls::new(
             start.velocity.v,
@@ -272,6 +283,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 integration: None,
             };
             return Err(InverseError::NotConverged {
+                hint: behind_hint(start, goal),
                 stage: StageKind::Flat,
                 termination,
                 iterations,
@@ -390,6 +402,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             }
         } else {
             Err(InverseError::NotConverged {
+                hint: behind_hint(start, goal),
                 stage: StageKind::Full,
                 termination,
                 iterations,

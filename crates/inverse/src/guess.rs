@@ -103,8 +103,16 @@ fn predicted_chord(t: f64, v0: f64, v_f: f64, omega0: f64, abc: [f64; 3]) -> f64
 }
 
 /// The closed-form guess for a goal (x_f, y_f, ψ_f, ω_f) relative to the start, with the speed
-/// ramping linearly from v0 to v_f. Returns None when the mean speed is not positive (the
-/// linear speed profile cannot reach a goal ahead).
+/// ramping linearly from v0 to v_f.
+///
+/// Reverse motion (v0, v_f ≤ 0, not both 0) is the mirror of forward motion: with v = −v′ the
+/// kinematics ẋ = v cos ψ, ẏ = v sin ψ, ψ̇ = ω become those of (−x, −y) driven forward at v′ with
+/// the same heading and yaw rate, so the reverse guess is the forward guess for the goal
+/// (−x_f, −y_f, ψ_f, ω_f) at speeds (−v0, −v_f), its ω coefficients and duration unchanged.
+///
+/// Returns None when the goal is at the start, when the speeds change sign (a cusp: v = 0
+/// inside the trajectory, where the steering is undetermined; plan the legs separately), or when
+/// the mean speed is zero.
 pub fn flat_guess(
     x_f: f64,
     y_f: f64,
@@ -114,7 +122,13 @@ pub fn flat_guess(
     v_f: f64,
     omega0: f64,
 ) -> Option<FlatGuess> {
+    if v0 * v_f < 0.0 {
+        return None;
+    }
     let v_mean = 0.5 * (v0 + v_f);
+    if v_mean < -1e-6 {
+        return flat_guess(-x_f, -y_f, yaw_f, omega_f, -v0, -v_f, omega0);
+    }
     let d = x_f.hypot(y_f);
     if !(v_mean > 1e-6 && d.is_finite() && d > 0.0) {
         return None;
@@ -174,8 +188,16 @@ mod tests {
     }
 
     #[test]
-    fn no_guess_without_forward_speed() {
+    fn no_guess_without_speed_or_across_a_cusp() {
         assert!(flat_guess(5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).is_none());
         assert!(flat_guess(0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0).is_none());
+        assert!(flat_guess(5.0, 0.0, 0.0, 0.0, 1.0, -0.5, 0.0).is_none());
+    }
+
+    #[test]
+    fn the_reverse_guess_is_the_mirrored_forward_one() {
+        let forward = flat_guess(3.0, 1.5, 0.4, 0.0, 1.0, 0.8, 0.1).unwrap();
+        let reverse = flat_guess(-3.0, -1.5, 0.4, 0.0, -1.0, -0.8, 0.1).unwrap();
+        assert_eq!(forward, reverse);
     }
 }

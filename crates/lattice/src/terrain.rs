@@ -255,6 +255,7 @@ impl LatticeProblem {
                 termination,
                 iterations,
                 stage,
+                ..
             }) => (
                 Some(*best),
                 TerrainStatus::NotConverged,

@@ -82,3 +82,17 @@ fn json_report_of_the_crater_shows_the_papers_2d_miss() {
     assert!(e["x"]["error"].as_f64().unwrap().abs() <= 1e-3);
     assert!(e["y"]["error"].as_f64().unwrap().abs() <= 1e-3);
 }
+
+#[test]
+fn reverse_example_backs_up_to_the_goal_with_every_wheel_on_the_ground() {
+    let (csv, _) = plan_example("reverse", "csv", "svg");
+    check_trajectory(&csv, &workspace().join("examples/reverse.toml"));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let v = header.iter().position(|h| *h == "v").unwrap();
+    for line in lines {
+        let speed: f64 = line.split(',').nth(v).unwrap().parse().unwrap();
+        assert!(speed < 0.0, "every sample backs up: {line}");
+    }
+}

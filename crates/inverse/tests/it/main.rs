@@ -8,5 +8,6 @@ mod crater;
 mod failures;
 mod integration;
 mod planar;
+mod reverse;
 mod robustness;
 mod rough;
