@@ -7,12 +7,27 @@
 //! for `atan` (2.3e-16·|atan x|). [`sin_cos_quarter`] and [`atan_div`] are shorter-latency
 //! variants for small angles and for atan(y/x) without forming the quotient.
 //!
+//! The tests compare every function with the `libm` crate (an independent port of musl's
+//! libm) over its documented range (tests/libm_oracle.rs). The constants are fdlibm's; its
+//! copyright notice is in the crate's NOTICE file.
+//!
 //! ```
 //! let (s, c) = roughtraj_fastmath::sin_cos(0.3);
 //! assert!((s - 0.3_f64.sin()).abs() <= 2.3e-16 && (c - 0.3_f64.cos()).abs() <= 2.3e-16);
 //! let a = roughtraj_fastmath::atan(-2.0);
 //! assert!((a - (-2.0_f64).atan()).abs() <= 2.3e-16 * a.abs());
 //! ```
+
+// The constants below (the minimax coefficients of sin, cos and atan, the atan breakpoint
+// values and, in `sin_cos`, the split of π/2) are fdlibm's (k_sin.c, k_cos.c, s_atan.c,
+// e_rem_pio2.c), which asks that its notice be preserved (also in this crate's NOTICE file):
+//
+//   Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+//
+//   Developed at SunPro, a Sun Microsystems, Inc. business.
+//   Permission to use, copy, modify, and distribute this
+//   software is freely granted, provided that this notice
+//   is preserved.
 
 // sin y ≈ y + y³·(S1 + z·(S2 + … + z·S6)), z = y².
 const S1: f64 = -0.16666666666666632;

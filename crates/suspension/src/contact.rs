@@ -2,7 +2,7 @@
 //! gradient with respect to the solver's unknowns.
 
 use nalgebra::Vector3;
-use roughtraj_terrain::analytic::sin_cos;
+use roughtraj_fastmath::sin_cos;
 use roughtraj_terrain::{Terrain, TerrainError, TerrainSample};
 
 /// How a wheel touches the terrain.

@@ -1,7 +1,7 @@
 //! The [`Suspension`] trait: a vehicle's joints, wheels and their analytic derivatives.
 
 use nalgebra::{Matrix3, Vector3};
-use roughtraj_terrain::analytic::sin_cos;
+use roughtraj_fastmath::sin_cos;
 
 use crate::{MAX_JOINTS, MAX_WHEELS};
 
