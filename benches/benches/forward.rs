@@ -6,15 +6,16 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use roughtraj_actuator::Actuation;
-use roughtraj_benches::setup::{CRATER_GOAL, crater, origin, rocky7_generator, rocky7_settler};
+use roughtraj_benches::setup::{crater, crater_goal, origin, rocky7_generator, rocky7_settler};
 use roughtraj_forward::{Integrator, SimOptions, Simulator};
 
 fn forward_crater(c: &mut Criterion) {
     let terrain = crater().expect("valid crater");
+    let goal = crater_goal().expect("the crater example");
     let start = origin(1.0);
     let solution = rocky7_generator(Actuation::rocky7_ideal())
         .expect("generator")
-        .generate(&terrain, &start, &CRATER_GOAL)
+        .generate(&terrain, &start, &goal)
         .expect("the crater solve converges");
     let controls = *solution.controls();
     let mut group = c.benchmark_group("forward/crater_7m");

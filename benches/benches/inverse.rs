@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use roughtraj_benches::planar;
-use roughtraj_benches::setup::{ActuatorVariant, CRATER_GOAL, crater, origin, rocky7_generator};
+use roughtraj_benches::setup::{ActuatorVariant, crater, crater_goal, origin, rocky7_generator};
 use roughtraj_inverse::{FlatModel, Goal};
 
 fn inverse(c: &mut Criterion) {
@@ -71,6 +71,7 @@ fn inverse(c: &mut Criterion) {
     group.finish();
 
     let terrain = crater().expect("crater");
+    let goal = crater_goal().expect("the crater example");
     let mut group = c.benchmark_group("inverse/crater");
     group
         .sample_size(10)
@@ -79,14 +80,14 @@ fn inverse(c: &mut Criterion) {
         let mut generator =
             rocky7_generator(variant.actuation().expect("actuation")).expect("generator");
         let s = generator
-            .generate(&terrain, &start, &CRATER_GOAL)
+            .generate(&terrain, &start, &goal)
             .expect("converges");
         eprintln!(
             "inverse/crater/{variant:?}: flat {} iterations, 3D {} iterations, {} simulations",
             s.flat.iterations, s.stage.iterations, s.stage.simulations
         );
         group.bench_function(format!("{variant:?}"), |b| {
-            b.iter(|| black_box(generator.generate(&terrain, &start, black_box(&CRATER_GOAL))))
+            b.iter(|| black_box(generator.generate(&terrain, &start, black_box(&goal))))
         });
     }
     group.finish();

@@ -10,33 +10,22 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use roughtraj_suspension::{
     Configuration, ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler,
 };
-use roughtraj_terrain::{Grid, GridGeometry, GridTerrain, Interpolation, Sum, Terrain, Wave};
+use roughtraj_terrain::{Grid, GridGeometry, GridTerrain, Interpolation, Terrain};
+use roughtraj_testkit::{SeededRng, oracle_waves};
 
 const N: usize = 64;
 
-/// N pseudo-random poses in [−1.4, 1.4]² × (−π, π] (fixed LCG seed).
+/// N pseudo-random poses in [−1.4, 1.4]² × (−π, π) (roughtraj-testkit's generator, fixed
+/// seed).
 fn poses() -> Vec<PlanarPose> {
-    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut next = move |lo: f64, hi: f64| {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((s >> 11) as f64 / (1u64 << 53) as f64)
-    };
+    let mut rng = SeededRng::new(0x9E37_79B9_7F4A_7C15);
     (0..N)
         .map(|_| PlanarPose {
-            x: next(-1.4, 1.4),
-            y: next(-1.4, 1.4),
-            yaw: next(-std::f64::consts::PI, std::f64::consts::PI),
+            x: rng.uniform(-1.4, 1.4),
+            y: rng.uniform(-1.4, 1.4),
+            yaw: rng.uniform(-std::f64::consts::PI, std::f64::consts::PI),
         })
         .collect()
-}
-
-fn oracle_terrain() -> Sum<Wave> {
-    Sum::new(vec![
-        Wave::new(0.08, 1.3, 0.9, 0.5, -0.2).expect("finite"),
-        Wave::new(0.04, 0.0, 2.7, std::f64::consts::FRAC_PI_2, 1.1).expect("finite"),
-    ])
 }
 
 fn bench_terrain<T: Terrain>(c: &mut Criterion, name: &str, terrain: &T) {
@@ -132,7 +121,7 @@ fn bench_terrain<T: Terrain>(c: &mut Criterion, name: &str, terrain: &T) {
 }
 
 fn benches(c: &mut Criterion) {
-    let analytic = oracle_terrain();
+    let analytic = oracle_waves().expect("finite waves");
     bench_terrain(c, "two_waves", &analytic);
     // 2 cm bicubic grid over [−2.5, 2.5]² sampled from the same surface.
     let geometry = GridGeometry {

@@ -11,7 +11,7 @@ use roughtraj_inverse::{InverseError, Solution};
 use roughtraj_terrain::Plane;
 
 use crate::setup::{
-    ActuatorVariant, CRATER_GOAL, ExperimentError, crater, origin, rocky7_generator_with,
+    ActuatorVariant, ExperimentError, crater, crater_goal, origin, rocky7_generator_with,
     rocky7_settler,
 };
 use crate::stats::Quantiles;
@@ -81,13 +81,14 @@ pub fn run(
     repeats: usize,
 ) -> Result<CraterRun, ExperimentError> {
     let terrain = crater()?;
+    let goal = crater_goal()?;
     let start = origin(1.0);
     let mut generator = rocky7_generator_with(variant.actuation()?, jacobian)?;
     let mut times = Vec::new();
     let mut last = None;
     for _ in 0..repeats.max(1) {
         let t0 = Instant::now();
-        let r = generator.generate(&terrain, &start, &CRATER_GOAL);
+        let r = generator.generate(&terrain, &start, &goal);
         times.push(t0.elapsed().as_secs_f64());
         last = Some(r);
     }

@@ -18,8 +18,8 @@ use roughtraj_forward::{
 use roughtraj_suspension::Suspension;
 use roughtraj_terrain::Terrain;
 
-use crate::rng::SplitMix64;
 use crate::setup::{ActuatorVariant, ExperimentError, crater, origin, rocky7_settler};
+use roughtraj_testkit::SeededRng;
 
 /// One forward-model discretisation.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -208,11 +208,12 @@ pub struct Study {
 
 fn crater_cases(repeats: usize) -> Result<Vec<CaseResult>, ExperimentError> {
     let terrain = crater()?;
+    let goal = crate::setup::crater_goal()?;
     let mut out = Vec::new();
     for variant in ActuatorVariant::ALL {
         let mut generator = crate::setup::rocky7_generator(variant.actuation()?)?;
         let start = origin(1.0);
-        let controls = match generator.generate(&terrain, &start, &crate::setup::CRATER_GOAL) {
+        let controls = match generator.generate(&terrain, &start, &goal) {
             Ok(s) => s.stage.controls,
             Err(roughtraj_inverse::InverseError::NotConverged { best, .. }) => best.stage.controls,
             Err(e) => return Err(e.into()),
@@ -277,7 +278,7 @@ fn sweep_cases(trials: usize, seed: u64, levels: &[f64]) -> Vec<CaseResult> {
         .collect();
     jobs.par_iter()
         .filter_map(|&(l, rho, i)| {
-            let mut rng = SplitMix64::stream(seed, (l * 1_000_000 + i) as u64);
+            let mut rng = SeededRng::stream(seed, (l * 1_000_000 + i) as u64);
             let terrain = crate::sweep::rough_terrain(&mut rng, rho).ok()?;
             let mut sim = Simulator::new(
                 rocky7_settler(),

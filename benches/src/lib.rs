@@ -17,7 +17,7 @@
 //! 4. [`suspension`]: settles per second (cold, warm) and contact residuals.
 //!
 //! [`run::run`] runs them in parallel (rayon; each worker owns its generator, and the solver has
-//! no inner parallelism) with per-trial random streams ([`rng::SplitMix64::stream`]), so results
+//! no inner parallelism) with per-trial random streams ([`roughtraj_testkit::SeededRng::stream`]), so results
 //! do not depend on scheduling; [`run::write_outputs`] writes `docs/results/` and
 //! `docs/results.md` ([`report`]).
 //!
@@ -37,7 +37,6 @@ pub mod crater;
 pub mod integrators;
 pub mod planar;
 pub mod report;
-pub mod rng;
 pub mod run;
 pub mod setup;
 pub mod stats;

@@ -5,10 +5,10 @@ use std::fmt::Write as _;
 
 use crate::crater::CraterRun;
 use crate::run::Results;
-use crate::setup::{CRATER_CENTRE_M, CRATER_RADIUS_M};
 use crate::stats::Quantiles;
 use crate::svg::{Plot, Series};
 use crate::sweep::LevelSummary;
+use roughtraj_terrain::Crater;
 
 const COLORS: [&str; 6] = [
     "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
@@ -37,16 +37,15 @@ fn civil_from_days(z: i64) -> (i64, u32, u32) {
     (y, m, d)
 }
 
-/// Top view of the crater solves.
-pub fn crater_paths_svg(runs: &[CraterRun]) -> String {
+/// Top view of the crater solves on `crater`.
+pub fn crater_paths_svg(crater: &Crater, runs: &[CraterRun]) -> String {
     let mut plot = Plot::new("§6.1 crater, top view", "world x (m)", "world y (m)");
     plot.equal_aspect = true;
     plot.size_px = (760.0, 560.0);
-    let (cx, cy) = CRATER_CENTRE_M;
-    plot.circles.push((cx, cy, CRATER_RADIUS_M, "#8c564b"));
+    let ((cx, cy), radius) = (crater.centre(), crater.radius());
+    plot.circles.push((cx, cy, radius, "#8c564b"));
     // the wall's half-height contour: smoothstep 3u² − 2u³ = 1/2 at u = 1/2
-    plot.circles
-        .push((cx, cy, 0.5 * CRATER_RADIUS_M, "#c7a58f"));
+    plot.circles.push((cx, cy, 0.5 * radius, "#c7a58f"));
     if let Some(p) = runs.first().and_then(|r| r.paths.as_ref()) {
         plot.series.push(Series {
             label: "2D plan (flat)".into(),

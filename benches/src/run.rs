@@ -267,7 +267,7 @@ pub fn write_outputs(results: &Results) -> Result<Vec<PathBuf>, ExperimentError>
     put("summary.json", json("the summary", results)?)?;
     put(
         "crater_paths.svg",
-        report::crater_paths_svg(&results.crater),
+        report::crater_paths_svg(&crate::setup::crater()?, &results.crater),
     )?;
     put(
         "crater_convergence.svg",

@@ -5,6 +5,7 @@ use roughtraj_forward::{ForwardError, SimOptions, StartState};
 use roughtraj_inverse::{Generator, GeneratorOptions, Goal, InverseError, JacobianStrategy};
 use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
 use roughtraj_terrain::{Crater, ParameterError};
+use roughtraj_testkit::{CraterExampleError, crater_example};
 
 /// Why an experiment could not run (a set-up or output failure, never a failed trial: those are
 /// recorded in the results).
@@ -16,6 +17,9 @@ pub enum ExperimentError {
     /// A terrain parameter was rejected.
     #[error("terrain parameter rejected: {0}; fix the terrain family in benches/src")]
     Terrain(#[from] ParameterError),
+    /// `examples/crater.toml` no longer describes the crater scenario.
+    #[error("the crater example: {0}")]
+    Example(#[from] CraterExampleError),
     /// The generator rejected its set-up (not a non-convergence: those are results).
     #[error("generator set-up failed: {0}")]
     Inverse(#[from] InverseError),
@@ -53,32 +57,25 @@ pub enum ExperimentError {
     Usage(String),
 }
 
-/// The paper's §6.1 crater as in `Scenario::crater_demo()`: rim radius 4.5 m centred 1.0 m
-/// ahead and 0.5 m left of the start, floor 1.5 m deep, rim 0.4 m high, rim width 1.0 m.
-pub fn crater() -> Result<Crater, ParameterError> {
-    Crater::new(
-        CRATER_CENTRE_M.0,
-        CRATER_CENTRE_M.1,
-        CRATER_RADIUS_M,
-        1.5,
-        0.4,
-        1.0,
-    )
+/// The paper's §6.1 crater, read from `examples/crater.toml` (roughtraj-testkit's
+/// [`crater_example`]): rim radius 4.5 m centred 1.0 m ahead and 0.5 m left of the start, floor
+/// 1.5 m deep, rim 0.4 m high, rim width 1.0 m.
+pub fn crater() -> Result<Crater, CraterExampleError> {
+    Ok(crater_example()?.terrain)
 }
 
-/// World (x, y) of the crater's centre, m.
-pub const CRATER_CENTRE_M: (f64, f64) = (1.0, 0.5);
-/// The crater's rim radius, m.
-pub const CRATER_RADIUS_M: f64 = 4.5;
-
-/// The §6.1 goal relative to the start: (3.0, 5.0) m, yaw 1.0 rad, v_f = 1 m/s, ω_f = 0.
-pub const CRATER_GOAL: Goal = Goal {
-    x: 3.0,
-    y: 5.0,
-    yaw: 1.0,
-    v: 1.0,
-    omega: 0.0,
-};
+/// The §6.1 goal relative to the start, from `examples/crater.toml`: (3.0, 5.0) m, yaw 1.0 rad,
+/// v_f = 1 m/s, ω_f = 0.
+pub fn crater_goal() -> Result<Goal, CraterExampleError> {
+    let g = crater_example()?.goal;
+    Ok(Goal {
+        x: g.x,
+        y: g.y,
+        yaw: g.yaw,
+        v: g.v,
+        omega: g.omega,
+    })
+}
 
 /// A start at the world origin heading +x, moving at `v` m/s with no yaw rate.
 pub fn origin(v: f64) -> StartState {

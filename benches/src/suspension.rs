@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use roughtraj_suspension::{PlanarPose, SettleError};
 
-use crate::rng::SplitMix64;
 use crate::setup::rocky7_settler;
 use crate::stats::Quantiles;
 use crate::sweep::rough_terrain;
+use roughtraj_testkit::SeededRng;
 
 /// Settles on one terrain.
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -56,7 +56,7 @@ pub fn batch(seed: u64, rho_m: f64, index: u64, poses: usize) -> SettleBatch {
         poses,
         ..SettleBatch::default()
     };
-    let mut rng = SplitMix64::stream(seed ^ 0x5E77_1E00, index);
+    let mut rng = SeededRng::stream(seed ^ 0x5E77_1E00, index);
     let Ok(terrain) = rough_terrain(&mut rng, rho_m) else {
         out.failures.push(("terrain".into(), poses));
         return out;

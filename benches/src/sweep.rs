@@ -2,11 +2,9 @@
 //! goals, the full generator (2D seed → 3D solve) with ideal actuators.
 //!
 //! # The terrain family (roughness ρ, m)
-//! h(x, y) = Σ_{i=1..3} A_i sin(k_i cos α_i · x + φ_i) cos(k_i sin α_i · y + χ_i)
-//!         + Σ_{j=1..2} B_j exp(−((x − x_j)² + (y − y_j)²)/(2σ_j²))
-//! with A_i ~ ρ·U(0.5, 1), wavelength 2π/k_i ~ U(3, 12) m, direction α_i ~ U(0, π),
-//! phases φ_i, χ_i ~ U(0, 2π); B_j ~ ρ·U(−1.5, 1.5), x_j ~ U(0, 9) m, y_j ~ U(−4, 4) m,
-//! σ_j ~ U(0.8, 2) m.
+//! [`rough_terrain`] (from roughtraj-testkit, where its definition and draw order are
+//! documented): three waves of wavelength 3–12 m and amplitude ρ·U(0.5, 1), and two Gaussian
+//! bumps of σ 0.8–2 m and peak ρ·U(−1.5, 1.5).
 //!
 //! # Goals
 //! From the origin heading +x at 1 m/s, random ideal-actuator controls are simulated on the
@@ -22,41 +20,18 @@ use roughtraj_actuator::Actuation;
 use roughtraj_forward::{PolynomialControls, wrap_angle};
 use roughtraj_inverse::{Generator, Goal, InverseError};
 use roughtraj_suspension::RockerBogie;
-use roughtraj_terrain::{Analytic, Bump, ParameterError, Sum, Wave};
+use roughtraj_testkit::SeededRng;
+pub use roughtraj_testkit::rough_terrain;
 
-use crate::rng::SplitMix64;
 use crate::setup::origin;
 use crate::stats::Quantiles;
 
 /// Goal draws allowed per trial before it is recorded as `no_goal`.
 pub const GOAL_ATTEMPTS: usize = 50;
 
-/// A terrain of the roughness family (see the module docs) with roughness `rho_m`.
-pub fn rough_terrain(rng: &mut SplitMix64, rho_m: f64) -> Result<Sum<Analytic>, ParameterError> {
-    use std::f64::consts::{PI, TAU};
-    let mut terms: Vec<Analytic> = Vec::with_capacity(5);
-    for _ in 0..3 {
-        let amplitude = rho_m * rng.uniform(0.5, 1.0);
-        let k = TAU / rng.uniform(3.0, 12.0);
-        let dir = rng.uniform(0.0, PI);
-        let (px, py) = (rng.uniform(0.0, TAU), rng.uniform(0.0, TAU));
-        terms.push(Wave::new(amplitude, k * dir.cos(), k * dir.sin(), px, py)?.into());
-    }
-    for _ in 0..2 {
-        let amplitude = rho_m * rng.uniform(-1.5, 1.5);
-        let (cx, cy, sigma) = (
-            rng.uniform(0.0, 9.0),
-            rng.uniform(-4.0, 4.0),
-            rng.uniform(0.8, 2.0),
-        );
-        terms.push(Bump::new(amplitude, cx, cy, sigma)?.into());
-    }
-    Ok(Sum::new(terms))
-}
-
 /// Random ideal-actuator controls of the goal family (see the module docs), from 1 m/s to
 /// 1 m/s.
-pub fn random_controls(rng: &mut SplitMix64) -> Option<PolynomialControls> {
+pub fn random_controls(rng: &mut SeededRng) -> Option<PolynomialControls> {
     let t_f = rng.uniform(2.5, 10.5);
     let k: [f64; 3] = [
         rng.uniform(-0.7, 0.7),
@@ -158,7 +133,7 @@ pub fn trial(
     trial: usize,
 ) -> SweepTrial {
     let mut out = SweepTrial::empty(level, rho_m, trial);
-    let mut rng = SplitMix64::stream(seed, ((level as u64) << 32) | trial as u64);
+    let mut rng = SeededRng::stream(seed, ((level as u64) << 32) | trial as u64);
     let terrain = match rough_terrain(&mut rng, rho_m) {
         Ok(t) => t,
         Err(e) => {
@@ -325,34 +300,11 @@ pub fn summarise(roughness_m: f64, trials: &[&SweepTrial]) -> LevelSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use roughtraj_terrain::Terrain;
-
-    #[test]
-    fn terrain_height_is_bounded_by_the_amplitudes_of_the_family() {
-        // |h| ≤ Σ|A_i| + Σ|B_j| ≤ 3ρ + 3ρ = 6ρ everywhere, and h scales linearly with ρ for the
-        // same draws.
-        for seed in 0..20 {
-            let rho = 0.1;
-            let t1 = rough_terrain(&mut SplitMix64::new(seed), rho).unwrap();
-            let t2 = rough_terrain(&mut SplitMix64::new(seed), 2.0 * rho).unwrap();
-            let mut g = SplitMix64::new(1000 + seed);
-            for _ in 0..50 {
-                let (x, y) = (g.uniform(-10.0, 10.0), g.uniform(-10.0, 10.0));
-                let h1 = t1.height(x, y).unwrap();
-                let h2 = t2.height(x, y).unwrap();
-                assert!(h1.abs() <= 6.0 * rho + 1e-12);
-                assert!(
-                    (h2 - 2.0 * h1).abs() < 1e-12,
-                    "h is linear in the roughness"
-                );
-            }
-        }
-    }
 
     #[test]
     fn random_controls_turn_by_the_sum_of_the_kappas() {
         // ∫ω dt = a t_f²/2 + b t_f³/3 + c t_f⁴/4 = κ₁ + κ₂ + κ₃, each |κ| ≤ 0.7 rad.
-        let mut g = SplitMix64::new(5);
+        let mut g = SeededRng::new(5);
         for _ in 0..100 {
             let c = random_controls(&mut g).unwrap();
             let p = roughtraj_forward::Controls::params(&c).to_vec();

@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use roughtraj_cli::fuzzing::TARGETS;
+use roughtraj_testkit::SeededRng;
 
 use crate::common::workspace;
 
@@ -18,24 +19,8 @@ fn inputs(dir: &Path) -> Vec<Vec<u8>> {
     files.iter().map(|p| std::fs::read(p).unwrap()).collect()
 }
 
-/// xorshift64*: a fixed sequence, so a failure reproduces.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
-
 /// Flips, inserts, deletes or duplicates a few bytes.
-fn mutate(input: &[u8], rng: &mut Rng) -> Vec<u8> {
+fn mutate(input: &[u8], rng: &mut SeededRng) -> Vec<u8> {
     let mut v = input.to_vec();
     const INTERESTING: &[&[u8]] = &[
         b"1e308",
@@ -90,7 +75,8 @@ fn every_fuzz_target_survives_its_corpus_and_mutations_of_it() {
         }
         // The structured target runs whole plans: fewer mutations.
         let rounds = if name == "settle_plan" { 8 } else { 300 };
-        let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ name.len() as u64);
+        // A fixed sequence per target, so a failure reproduces.
+        let mut rng = SeededRng::new(0x9e37_79b9_7f4a_7c15 ^ name.len() as u64);
         for k in 0..rounds {
             let input = &corpus[k % corpus.len()];
             target(&mutate(input, &mut rng));

@@ -36,17 +36,21 @@ pub fn origin(v: f64) -> StartState {
     StartState::new(PlanarPose::default(), BodyVelocity::new(v, 0.0))
 }
 
-/// The crater: radius 4.5 m centred 1.0 m ahead and 0.5 m left of the start, depth
-/// 1.5 m, rim height 0.4 m, rim width 1.0 m.
+/// The paper's §6.1 crater, from `examples/crater.toml`: radius 4.5 m centred 1.0 m ahead and
+/// 0.5 m left of the start, depth 1.5 m, rim height 0.4 m, rim width 1.0 m.
 pub fn crater() -> roughtraj_terrain::Crater {
-    roughtraj_terrain::Crater::new(1.0, 0.5, 4.5, 1.5, 0.4, 1.0).unwrap()
+    roughtraj_testkit::crater_example().unwrap().terrain
 }
 
-/// The §6.1 goal relative to the start.
-pub const CRATER_GOAL: roughtraj_inverse::Goal = roughtraj_inverse::Goal {
-    x: 3.0,
-    y: 5.0,
-    yaw: 1.0,
-    v: 1.0,
-    omega: 0.0,
-};
+/// The §6.1 goal relative to the start, from `examples/crater.toml`.
+pub static CRATER_GOAL: std::sync::LazyLock<roughtraj_inverse::Goal> =
+    std::sync::LazyLock::new(|| {
+        let g = roughtraj_testkit::crater_example().unwrap().goal;
+        roughtraj_inverse::Goal {
+            x: g.x,
+            y: g.y,
+            yaw: g.yaw,
+            v: g.v,
+            omega: g.omega,
+        }
+    });

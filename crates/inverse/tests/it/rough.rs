@@ -1,62 +1,15 @@
-//! §6.2: random smooth terrains of increasing roughness, random *reachable* goals.
+//! §6.2: random smooth terrains of increasing roughness (roughtraj-testkit's family, as the
+//! experiment's sweep), random *reachable* goals.
 
 use roughtraj_forward::{PolynomialControls, StartState};
 use roughtraj_inverse::Goal;
-use roughtraj_terrain::{Bump, Sum, Terrain, Wave};
+use roughtraj_testkit::{SeededRng, rough_terrain};
 
 use crate::common::{ideal, origin};
 
-/// SplitMix64: a tiny deterministic generator, so the test needs no RNG crate.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
-
-/// Roughness family: three waves (wavelengths 3–12 m) and two Gaussian bumps (σ 0.8–2 m), all
-/// with amplitudes proportional to `roughness` (m).
-fn terrain(rng: &mut Rng, roughness: f64) -> Sum {
-    let mut terms: Vec<Box<dyn Terrain>> = Vec::new();
-    for _ in 0..3 {
-        let k = std::f64::consts::TAU / rng.uniform(3.0, 12.0);
-        let dir = rng.uniform(0.0, std::f64::consts::PI);
-        terms.push(Box::new(
-            Wave::new(
-                roughness * rng.uniform(0.5, 1.0),
-                k * dir.cos(),
-                k * dir.sin(),
-                rng.uniform(0.0, 6.3),
-                rng.uniform(0.0, 6.3),
-            )
-            .unwrap(),
-        ));
-    }
-    for _ in 0..2 {
-        terms.push(Box::new(
-            Bump::new(
-                roughness * rng.uniform(-1.5, 1.5),
-                rng.uniform(1.0, 7.0),
-                rng.uniform(-3.0, 3.0),
-                rng.uniform(0.8, 2.0),
-            )
-            .unwrap(),
-        ));
-    }
-    Sum::new(terms)
-}
-
 #[test]
 fn reachable_goals_converge_and_iterations_do_not_grow_with_roughness() {
-    let mut rng = Rng(2024);
+    let mut rng = SeededRng::new(2024);
     let mut generator = ideal();
     let start: StartState = origin(1.0);
     let levels = [0.02, 0.1, 0.2];
@@ -66,7 +19,7 @@ fn reachable_goals_converge_and_iterations_do_not_grow_with_roughness() {
     for &roughness in &levels {
         let (mut iterations, mut miss) = (0.0, 0.0);
         for trial in 0..trials {
-            let ground = terrain(&mut rng, roughness);
+            let ground = rough_terrain(&mut rng, roughness).unwrap();
             // random controls → their terminal state on this terrain is a reachable goal
             let t_f = rng.uniform(3.0, 8.0);
             let s = 0.4;
@@ -97,6 +50,7 @@ fn reachable_goals_converge_and_iterations_do_not_grow_with_roughness() {
         mean_iterations.push(iterations);
         mean_miss.push(miss);
     }
+    eprintln!("iterations by level {mean_iterations:?}, 2D miss {mean_miss:?}");
     // the 2D error grows with roughness …
     assert!(
         mean_miss[2] > 2.0 * mean_miss[0],

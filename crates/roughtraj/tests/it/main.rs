@@ -6,35 +6,8 @@ use std::path::Path;
 use roughtraj::inverse::InverseError;
 use roughtraj::suspension::PlanarPose;
 use roughtraj::{Scenario, ScenarioError, Vehicle};
-
-const CRATER_TOML: &str = r#"
-[terrain]
-kind = "crater"
-cx = 1.0
-cy = 0.5
-radius = 4.5
-depth = 1.5
-rim_height = 0.4
-rim_width = 1.0
-
-[vehicle]
-preset = "rocky7"
-contact = "disc"
-
-[start]
-x = 0.0
-y = 0.0
-yaw = 0.0
-v = 1.0
-omega = 0.0
-
-[goal]
-x = 3.0
-y = 5.0
-yaw = 1.0
-v = 1.0
-omega = 0.0
-"#;
+// examples/crater.toml, the file the README and the tests' crater come from.
+use roughtraj_testkit::CRATER_TOML;
 
 #[test]
 fn the_documented_crater_scenario_is_the_built_in_demo() {
@@ -60,6 +33,7 @@ fn scenarios_round_trip_through_toml_and_json() {
 #[test]
 fn unknown_and_missing_fields_are_errors_naming_the_field() {
     let unknown = CRATER_TOML.replace("rim_width = 1.0", "rim_width = 1.0\nrim_widht = 2.0");
+    assert_ne!(unknown, CRATER_TOML);
     match Scenario::from_toml_str(&unknown, Path::new("bad.toml")) {
         Err(ScenarioError::Toml { message, path }) => {
             assert!(message.contains("rim_widht"), "{message}");
@@ -67,7 +41,9 @@ fn unknown_and_missing_fields_are_errors_naming_the_field() {
         }
         other => panic!("expected a TOML error, got {other:?}"),
     }
-    let missing = CRATER_TOML.replace("[goal]\nx = 3.0\n", "[goal]\n");
+    // The goal's x (the start's is 0.0).
+    let missing = CRATER_TOML.replace("\nx = 3.0\n", "\n");
+    assert_ne!(missing, CRATER_TOML);
     match Scenario::from_toml_str(&missing, Path::new("bad.toml")) {
         Err(ScenarioError::Toml { message, .. }) => assert!(message.contains("`x`"), "{message}"),
         other => panic!("expected a TOML error, got {other:?}"),
@@ -89,6 +65,7 @@ fn unknown_and_missing_fields_are_errors_naming_the_field() {
 #[test]
 fn invalid_terrain_parameters_fail_when_the_planner_is_built() {
     let bad = CRATER_TOML.replace("radius = 4.5", "radius = -4.5");
+    assert_ne!(bad, CRATER_TOML);
     let scenario = Scenario::from_toml_str(&bad, Path::new("bad.toml")).unwrap();
     let err = scenario.planner(Path::new(".")).unwrap_err();
     assert!(err.to_string().contains("radius"), "{err}");

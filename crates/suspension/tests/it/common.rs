@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use roughtraj_suspension::terrain::{Domain, Terrain, TerrainError, TerrainSample};
+use roughtraj_testkit::SeededRng;
 
 /// One `A·sin(kx·x + px)·cos(ky·y + py)` term.
 #[derive(Debug, Clone, Copy)]
@@ -48,14 +49,14 @@ impl Waves {
     /// Random smooth waves from a seed: amplitudes up to 6 cm, wavenumbers up to 3 rad/m
     /// (curvature well below 1/radius).
     pub fn random(seed: u64) -> Self {
-        let mut rng = SplitMix(seed);
+        let mut rng = SeededRng::new(seed);
         let terms = (0..3)
             .map(|_| Wave {
-                amplitude: 0.06 * rng.unit(),
-                kx: 3.0 * rng.unit(),
-                px: 6.3 * rng.unit(),
-                ky: 3.0 * rng.unit(),
-                py: 6.3 * rng.unit(),
+                amplitude: 0.06 * rng.next_f64(),
+                kx: 3.0 * rng.next_f64(),
+                px: 6.3 * rng.next_f64(),
+                ky: 3.0 * rng.next_f64(),
+                py: 6.3 * rng.next_f64(),
             })
             .collect();
         Self {
@@ -98,27 +99,6 @@ impl Terrain for Waves {
     }
     fn domain(&self) -> Domain {
         self.domain
-    }
-}
-
-/// Tiny deterministic generator (SplitMix64) for reproducible random cases.
-pub struct SplitMix(pub u64);
-
-impl SplitMix {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Uniform in [lo, hi).
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
     }
 }
 

@@ -5,11 +5,12 @@ use roughtraj_suspension::{
     ContactModel, PlanarPose, RigidChassis, RockerBogie, SettleOptions, Settler, Suspension,
     SuspensionState,
 };
+use roughtraj_testkit::SeededRng;
 
-use crate::common::{SplitMix, Waves};
+use crate::common::Waves;
 
 fn check_jacobian<S: Suspension>(suspension: S, steerable: &[usize], seed: u64) {
-    let mut rng = SplitMix(seed);
+    let mut rng = SeededRng::new(seed);
     for model in [ContactModel::Vertical, ContactModel::Disc] {
         let settler = Settler::new(
             &suspension,
@@ -22,23 +23,23 @@ fn check_jacobian<S: Suspension>(suspension: S, steerable: &[usize], seed: u64) 
         for case in 0..25 {
             let terrain = Waves::random(seed * 1000 + case);
             let pose = PlanarPose {
-                x: rng.range(-3.0, 3.0),
-                y: rng.range(-3.0, 3.0),
-                yaw: rng.range(-3.1, 3.1),
+                x: rng.uniform(-3.0, 3.0),
+                y: rng.uniform(-3.0, 3.0),
+                yaw: rng.uniform(-3.1, 3.1),
             };
             let mut coordinates = [0.0; roughtraj_suspension::MAX_JOINTS];
             for c in coordinates.iter_mut().take(suspension.coordinate_count()) {
-                *c = rng.range(-0.3, 0.3);
+                *c = rng.uniform(-0.3, 0.3);
             }
             let state = SuspensionState {
-                z: rng.range(0.0, 0.3),
-                roll: rng.range(-0.3, 0.3),
-                pitch: rng.range(-0.3, 0.3),
+                z: rng.uniform(0.0, 0.3),
+                roll: rng.uniform(-0.3, 0.3),
+                pitch: rng.uniform(-0.3, 0.3),
                 coordinates,
             };
             let mut steering = vec![0.0; suspension.wheel_count()];
             for &i in steerable {
-                steering[i] = rng.range(-1.0, 1.0);
+                steering[i] = rng.uniform(-1.0, 1.0);
             }
             let eval = settler.evaluate(&terrain, pose, &state, &steering).unwrap();
             let n = 3 + suspension.coordinate_count();

@@ -6,14 +6,13 @@ use nalgebra::Vector3;
 use roughtraj_suspension::{
     ContactModel, PlanarPose, RigidChassis, RockerBogie, SettleOptions, Settler,
 };
+use roughtraj_testkit::SeededRng;
 
-use crate::common::{
-    SplitMix, Waves, WorldWheel, attitude, brute_force_contact, rocky7_world_wheels,
-};
+use crate::common::{Waves, WorldWheel, attitude, brute_force_contact, rocky7_world_wheels};
 
 #[test]
 fn rocky7_disc_contacts_are_tangent_on_random_terrains_with_steering() {
-    let mut rng = SplitMix(5);
+    let mut rng = SeededRng::new(5);
     let mut settler = Settler::new(
         RockerBogie::rocky7(),
         ContactModel::Disc,
@@ -22,14 +21,14 @@ fn rocky7_disc_contacts_are_tangent_on_random_terrains_with_steering() {
     for case in 0..40 {
         let terrain = Waves::random(case);
         let pose = PlanarPose {
-            x: rng.range(-5.0, 5.0),
-            y: rng.range(-5.0, 5.0),
-            yaw: rng.range(-PI, PI),
+            x: rng.uniform(-5.0, 5.0),
+            y: rng.uniform(-5.0, 5.0),
+            yaw: rng.uniform(-PI, PI),
         };
         let mut steering = [0.0; 6];
         if case % 2 == 1 {
-            steering[0] = rng.range(-1.0, 1.0);
-            steering[3] = rng.range(-1.0, 1.0);
+            steering[0] = rng.uniform(-1.0, 1.0);
+            steering[3] = rng.uniform(-1.0, 1.0);
         }
         let c = settler.settle(&terrain, pose, None, &steering).unwrap();
         assert!(c.max_residual <= 1e-9);
@@ -60,7 +59,7 @@ fn rocky7_disc_contacts_are_tangent_on_random_terrains_with_steering() {
 
 #[test]
 fn rocky7_vertical_contacts_are_a_radius_below_the_centres_on_random_terrains() {
-    let mut rng = SplitMix(6);
+    let mut rng = SeededRng::new(6);
     let mut settler = Settler::new(
         RockerBogie::rocky7(),
         ContactModel::Vertical,
@@ -69,9 +68,9 @@ fn rocky7_vertical_contacts_are_a_radius_below_the_centres_on_random_terrains() 
     for case in 0..40 {
         let terrain = Waves::random(100 + case);
         let pose = PlanarPose {
-            x: rng.range(-5.0, 5.0),
-            y: rng.range(-5.0, 5.0),
-            yaw: rng.range(-PI, PI),
+            x: rng.uniform(-5.0, 5.0),
+            y: rng.uniform(-5.0, 5.0),
+            yaw: rng.uniform(-PI, PI),
         };
         let c = settler.settle(&terrain, pose, None, &[]).unwrap();
         let wheels = rocky7_world_wheels(
@@ -92,7 +91,7 @@ fn rocky7_vertical_contacts_are_a_radius_below_the_centres_on_random_terrains() 
 
 #[test]
 fn warm_start_from_a_nearby_configuration_agrees_with_cold_start() {
-    let mut rng = SplitMix(7);
+    let mut rng = SeededRng::new(7);
     // At a 1 µm residual tolerance the state is determined to a few µm / µrad (the inverse
     // Jacobian amplifies residuals); at the default 1e-9 m and at 1e-10 m both starts must
     // agree to 1e-8.
@@ -106,9 +105,9 @@ fn warm_start_from_a_nearby_configuration_agrees_with_cold_start() {
             for case in 0..30 {
                 let terrain = Waves::random(200 + case);
                 let pose = PlanarPose {
-                    x: rng.range(-5.0, 5.0),
-                    y: rng.range(-5.0, 5.0),
-                    yaw: rng.range(-PI, PI),
+                    x: rng.uniform(-5.0, 5.0),
+                    y: rng.uniform(-5.0, 5.0),
+                    yaw: rng.uniform(-PI, PI),
                 };
                 let near = PlanarPose {
                     x: pose.x + 0.02 * pose.yaw.cos(),
@@ -162,13 +161,13 @@ fn three_wheeled_rigid_chassis_touches_random_terrains() {
     ])
     .unwrap();
     let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default());
-    let mut rng = SplitMix(8);
+    let mut rng = SeededRng::new(8);
     for case in 0..30 {
         let terrain = Waves::random(300 + case);
         let pose = PlanarPose {
-            x: rng.range(-5.0, 5.0),
-            y: rng.range(-5.0, 5.0),
-            yaw: rng.range(-PI, PI),
+            x: rng.uniform(-5.0, 5.0),
+            y: rng.uniform(-5.0, 5.0),
+            yaw: rng.uniform(-PI, PI),
         };
         let c = settler.settle(&terrain, pose, None, &[]).unwrap();
         let r = attitude(pose.yaw, c.pitch, c.roll);

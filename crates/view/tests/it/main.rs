@@ -11,8 +11,11 @@ use roughtraj_terrain::{Crater, Domain, Terrain};
 use roughtraj_view::{Scene, ViewError, ViewOptions, render_html};
 use serde_json::Value;
 
+/// The paper's §6.1 crater, from `examples/crater.toml`.
 fn crater() -> Crater {
-    Crater::new(1.0, 0.5, 4.5, 1.5, 0.4, 1.0).expect("valid crater")
+    roughtraj_testkit::crater_example()
+        .expect("the crater example")
+        .terrain
 }
 
 /// Rocky 7 driving 2 s at 1 m/s, turning, from inside the crater.
