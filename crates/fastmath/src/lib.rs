@@ -218,6 +218,28 @@ pub fn atan_div(y: f64, x: f64) -> f64 {
     if (y < 0.0) != (x < 0.0) { -r } else { r }
 }
 
+/// `angle` wrapped to (−π, π] (rad): unchanged, bit for bit, when already in that range;
+/// otherwise `angle.rem_euclid(2π)`, less 2π when above π (the rounded 2π puts the result
+/// ~|angle|·2⁻⁵³ off a whole number of exact turns). NaN and infinities give NaN. The one wrap of the workspace: suspension's joint and rim angles use it, and so should
+/// every output angle and angle difference.
+///
+/// ```
+/// use roughtraj_fastmath::wrap_angle;
+/// use std::f64::consts::PI;
+/// assert_eq!(wrap_angle(-0.1), -0.1);
+/// assert_eq!(wrap_angle(-PI), PI);
+/// assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
+/// ```
+#[inline]
+pub fn wrap_angle(angle: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if angle > -PI && angle <= PI {
+        return angle;
+    }
+    let w = angle.rem_euclid(TAU);
+    if w > PI { w - TAU } else { w }
+}
+
 /// T0·z + T1·z² + … + T10·z¹¹ in Estrin's scheme.
 #[inline(always)]
 fn atan_series(z: f64) -> f64 {
@@ -489,5 +511,42 @@ mod quarter_tests {
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
         let (s, c) = sin_cos(f64::NAN);
         assert!(s.is_nan() && c.is_nan());
+    }
+}
+
+#[cfg(test)]
+mod wrap_tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::wrap_angle;
+    use proptest::prelude::*;
+    use std::f64::consts::{PI, TAU};
+
+    proptest! {
+        #[test]
+        fn in_range_angles_are_unchanged(a in -PI..=PI) {
+            prop_assume!(a > -PI);
+            prop_assert_eq!(wrap_angle(a).to_bits(), a.to_bits());
+        }
+
+        #[test]
+        fn wrapped_angles_are_in_range_and_a_whole_number_of_turns_away(
+            a in -1.0e4..1.0e4f64,
+        ) {
+            let w = wrap_angle(a);
+            prop_assert!(w > -PI && w <= PI, "{a} → {w}");
+            let turns = (a - w) / TAU;
+            // rem_euclid is exact; the 2π it subtracts is rounded: ~|a|·2⁻⁵² off a whole turn.
+            prop_assert!((turns - turns.round()).abs() <= 1e-12, "{a} → {w}: {turns} turns");
+        }
+    }
+
+    #[test]
+    fn boundaries_and_special_values() {
+        assert_eq!(wrap_angle(PI), PI);
+        assert_eq!(wrap_angle(-PI), PI);
+        assert_eq!(wrap_angle(TAU), 0.0);
+        assert_eq!(wrap_angle(-1e-300), -1e-300);
+        assert!(wrap_angle(f64::NAN).is_nan());
+        assert!(wrap_angle(f64::INFINITY).is_nan());
     }
 }

@@ -94,15 +94,8 @@ fn sample<T: Terrain + ?Sized>(
     Ok(s)
 }
 
-/// Wraps an angle to (−π, π].
-pub(crate) fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    if a > -PI && a <= PI {
-        return a;
-    }
-    let w = a.rem_euclid(TAU);
-    if w > PI { w - TAU } else { w }
-}
+/// Wraps an angle to (−π, π] (fastmath's, the workspace's one wrap).
+pub(crate) use roughtraj_fastmath::wrap_angle;
 
 /// Vertical contact of a wheel centred at `centre` (world) of radius `radius_m`. When the
 /// contact point lies within `tolerance_m` (horizontally) of `plane`'s sample, the terrain is
