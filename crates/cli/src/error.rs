@@ -32,6 +32,53 @@ pub enum CliError {
         /// What is wrong (line, field).
         message: String,
     },
+    /// An input file could not be read (missing, a directory, over `--max-input-mb`).
+    #[error("{path}: cannot read it")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The OS error (or the size limit's).
+        #[source]
+        source: std::io::Error,
+    },
+    /// A grid file (`.asc`, `.tif`) could not be read or parsed.
+    #[error("{path}: not a readable grid")]
+    Grid {
+        /// The grid file.
+        path: PathBuf,
+        /// What is wrong (line, field, limit).
+        #[source]
+        source: Box<roughtraj::terrain::GridIoError>,
+    },
+    /// A terrain spec parsed but could not be built (a parameter out of range, a grid it names).
+    #[error("{path}: invalid terrain")]
+    TerrainBuild {
+        /// The terrain spec file.
+        path: PathBuf,
+        /// Where in the spec, and what is wrong.
+        #[source]
+        source: Box<roughtraj::terrain::TerrainBuildError>,
+    },
+    /// A lattice spec is invalid, or its run failed.
+    #[error("{path}: invalid lattice spec")]
+    Lattice {
+        /// The lattice spec file.
+        path: PathBuf,
+        /// What is wrong.
+        #[source]
+        source: Box<roughtraj_lattice::LatticeError>,
+    },
+    /// A lattice shard file (`--merge`) is not a shard written by `--shard`.
+    #[error(
+        "{path}: not a lattice shard file; give a file written by `roughtraj lattice SPEC --shard I/N --out FILE.json`"
+    )]
+    Shard {
+        /// The shard file.
+        path: PathBuf,
+        /// The JSON error.
+        #[source]
+        source: serde_json::Error,
+    },
     /// The start or goal lies off the map.
     #[error("{path}: `{field}` is off the map: {message}")]
     OffMap {
@@ -85,12 +132,13 @@ pub enum CliError {
         first_message: String,
     },
     /// An output file could not be written.
-    #[error("cannot write {path}: {message}")]
+    #[error("cannot write {path}")]
     Output {
         /// The output file.
         path: PathBuf,
-        /// The OS or encoder's message.
-        message: String,
+        /// The OS, CSV, JSON or plotting error (boxed: the encoders' error types differ).
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// An output would overwrite one of the command's input files.
     #[error("refusing to write {output}: it is the input file {input}; choose another output name")]
@@ -126,11 +174,31 @@ impl CliError {
         }
     }
 
-    /// An [`CliError::Output`] for `path`.
-    pub(crate) fn output(path: &std::path::Path, message: impl std::fmt::Display) -> Self {
+    /// The message followed by its chain of sources, `: `-separated, each once: a source whose
+    /// text the message already contains (an error that prints its own source) is not repeated.
+    /// This is what the command prints after `error: `.
+    pub fn report(&self) -> String {
+        let mut message = self.to_string();
+        let mut next = std::error::Error::source(self);
+        while let Some(source) = next {
+            let text = source.to_string();
+            if !message.contains(&text) {
+                message.push_str(": ");
+                message.push_str(&text);
+            }
+            next = source.source();
+        }
+        message
+    }
+
+    /// An [`CliError::Output`] for `path`, caused by `source` (an error, or a message).
+    pub(crate) fn output(
+        path: &std::path::Path,
+        source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> Self {
         CliError::Output {
             path: path.to_path_buf(),
-            message: message.to_string(),
+            source: source.into(),
         }
     }
 }

@@ -78,10 +78,10 @@ pub struct LatticeArgs {
     pub merge: Vec<PathBuf>,
 }
 
-fn spec_error(path: &Path, e: LatticeError) -> CliError {
-    CliError::InvalidScenario {
+fn spec_error(path: &Path, source: LatticeError) -> CliError {
+    CliError::Lattice {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        source: Box::new(source),
     }
 }
 
@@ -291,13 +291,13 @@ fn resolve_format(args: &LatticeArgs, terrain: bool) -> Result<LatticeFormat, Cl
 }
 
 fn read_shard(path: &Path) -> Result<ShardFile, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::InvalidScenario {
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::Read {
         path: path.to_path_buf(),
-        message: format!("cannot read the shard file: {e}"),
+        source,
     })?;
-    serde_json::from_str(&text).map_err(|e| CliError::InvalidScenario {
+    serde_json::from_str(&text).map_err(|source| CliError::Shard {
         path: path.to_path_buf(),
-        message: format!("not a lattice shard file: {e}"),
+        source,
     })
 }
 

@@ -10,7 +10,7 @@ fn main() -> ExitCode {
     match roughtraj_cli::run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            roughtraj_cli::output::warn(&format!("error: {error}"));
+            roughtraj_cli::output::warn(&format!("error: {}", error.report()));
             ExitCode::from(error.exit_code())
         }
     }

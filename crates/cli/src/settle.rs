@@ -35,11 +35,19 @@ pub fn load_terrain(
         path: path.to_path_buf(),
         message,
     };
-    let read = || read_to_string_bounded(path, limits.max_bytes).map_err(|e| err(e.to_string()));
+    let read = || {
+        read_to_string_bounded(path, limits.max_bytes).map_err(|source| CliError::Read {
+            path: path.to_path_buf(),
+            source,
+        })
+    };
     let ext = extension(path);
     let spec: TerrainSpec = match ext.as_deref() {
         Some("asc" | "tif" | "tiff") => {
-            let grid = read_grid_file_with(path, limits).map_err(|e| err(e.to_string()))?;
+            let grid = read_grid_file_with(path, limits).map_err(|source| CliError::Grid {
+                path: path.to_path_buf(),
+                source: Box::new(source),
+            })?;
             return Ok(Arc::new(GridTerrain::new(grid, interpolation)));
         }
         Some("toml") => {
@@ -82,7 +90,10 @@ pub fn load_terrain(
     };
     let base = path.parent().unwrap_or(Path::new("."));
     spec.build_with(base, limits)
-        .map_err(|e| err(e.to_string()))
+        .map_err(|source| CliError::TerrainBuild {
+            path: path.to_path_buf(),
+            source: Box::new(source),
+        })
 }
 
 /// A parser message, cut to 500 characters (a huge one-line input must not be echoed whole).
@@ -125,10 +136,9 @@ pub struct PoseReader {
 impl PoseReader {
     /// Opens `path` and checks its header.
     pub fn open(path: &Path, limits: &ReadLimits) -> Result<Self, CliError> {
-        let file = open_bounded(path, limits.max_bytes).map_err(|e| CliError::Poses {
+        let file = open_bounded(path, limits.max_bytes).map_err(|source| CliError::Read {
             path: path.to_path_buf(),
-            line: 0,
-            message: e.to_string(),
+            source,
         })?;
         Self::from_reader(Box::new(file), path)
     }

@@ -35,9 +35,9 @@ pub fn info_text(
     let mut out = String::new();
     let _ = writeln!(out, "file          {}", path.display());
     if matches!(extension(path).as_deref(), Some("asc" | "tif" | "tiff")) {
-        let grid = read_grid_file_with(path, limits).map_err(|e| CliError::Terrain {
+        let grid = read_grid_file_with(path, limits).map_err(|source| CliError::Grid {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source: Box::new(source),
         })?;
         let g = grid.geometry();
         let (lo, hi) = grid

@@ -378,7 +378,7 @@ impl PyPlan {
             &self.run.report(),
             path,
         )
-        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.report()))
     }
 }
 

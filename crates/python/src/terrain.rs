@@ -77,7 +77,7 @@ pub fn load_file(path: &Path, interpolation: Interpolation) -> PyResult<Arc<dyn 
         interpolation,
         &roughtraj::terrain::ReadLimits::default(),
     )
-    .map_err(|e| input_error(e.to_string()))
+    .map_err(|e| input_error(e.report()))
 }
 
 impl PyTerrain {

@@ -57,7 +57,7 @@ pub struct CraterExample {
 #[derive(Debug, thiserror::Error)]
 pub enum CraterExampleError {
     /// The file is not TOML of the expected shape.
-    #[error("examples/crater.toml does not parse as a scenario with a crater: {0}")]
+    #[error("examples/crater.toml does not parse as a scenario with a crater")]
     Toml(#[from] toml::de::Error),
     /// Its `[terrain]` is not a crater.
     #[error(
@@ -109,7 +109,6 @@ pub fn crater_example() -> Result<CraterExample, CraterExampleError> {
 
 #[cfg(test)]
 mod tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::*;
     use roughtraj_terrain::Terrain;
 
