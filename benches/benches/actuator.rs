@@ -1,5 +1,5 @@
 //! Criterion benchmarks for roughtraj-actuator: one `Actuation::step` of the Rocky 7 preset.
-#![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
+#![allow(missing_docs, clippy::unwrap_used)]
 use criterion::{Criterion, criterion_group, criterion_main};
 use roughtraj_actuator::{
     Actuation, ActuationModel, Attitude, BodyVelocity, Rocky7Actuation, SlipSpec,

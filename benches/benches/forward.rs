@@ -1,7 +1,6 @@
 //! Criterion benchmarks for roughtraj-forward: a Rocky 7 forward simulation of about 7 m over
 //! the §6.1 crater (the converged 3D solution's controls), terminal-only, Euler and RK4, at
 //! distance steps of 2.5 cm and 2 cm. Throughput is reported in simulation steps.
-#![allow(clippy::expect_used, clippy::print_stderr)]
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};

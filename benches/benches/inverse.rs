@@ -2,7 +2,6 @@
 //! 3 m left, yaw 0.5 rad) on each flat model, the 150-goal planar grid (`inverse/planar/...`),
 //! and the full §6.1 crater generation (2D seed + 3D solve) with ideal actuators and with lag
 //! (0.1 s / 0.2 s) and 5% slip. Iteration counts are printed at set-up.
-#![allow(clippy::expect_used, clippy::print_stderr)]
 use std::hint::black_box;
 use std::time::Duration;
 

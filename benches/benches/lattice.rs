@@ -1,7 +1,6 @@
 //! Lattice throughput on one thread: flat-ground primitives (the Nav2 example spec) and
 //! rough-terrain primitives of 1–2 m solved with the full 3D model (criterion reports
 //! elements/s = primitives per second per core).
-#![allow(clippy::expect_used)]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use roughtraj_lattice::{LatticeProblem, LatticeSpec, NoProgress, Shard};

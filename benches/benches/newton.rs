@@ -1,7 +1,7 @@
 //! Criterion benchmarks for roughtraj-newton: one-step solves of linear systems (analytic
 //! Jacobian) through the dense faer path and the fixed-size path, at 4×4, 4×5 (minimum norm)
 //! and 6×6, plus nalgebra's fixed-size LU as a reference for the bare factor-and-solve.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{SMatrix, SVector};
 use roughtraj_newton::{FixedSolver, JacobianMut, Problem, Solver, SolverOptions};

@@ -3,7 +3,6 @@
 //! away), on the oracle's two-wave analytic terrain and on a bicubic grid sampled from it; and the
 //! forward simulator's pattern, a chain of settles 2.5 cm apart each seeded by the previous one;
 //! and the sensitivity (implicit-function-theorem derivatives) of a settled configuration.
-#![allow(clippy::expect_used)]
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};

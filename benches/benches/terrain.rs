@@ -1,6 +1,5 @@
 //! Criterion benchmarks for roughtraj-terrain: one height+gradient query (`Terrain::sample`) at
 //! random precomputed points, for each surface type and both grid interpolants.
-#![allow(clippy::expect_used)]
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};

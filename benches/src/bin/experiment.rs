@@ -2,7 +2,6 @@
 //! and `docs/results.md`. `experiment profile-crater [REPEATS]` runs only the §6.1 crater solve
 //! (ideal actuators), for profilers such as callgrind; `experiment profile-planar
 //! [closed-form|simulated] [REPEATS]` solves only the 150-goal planar grid on one thread.
-#![allow(clippy::print_stdout, clippy::print_stderr)]
 
 use std::path::PathBuf;
 use std::process::ExitCode;

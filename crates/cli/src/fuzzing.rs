@@ -3,7 +3,7 @@
 //! (a panic *is* the failure a fuzzer reports). The cargo-fuzz targets in `fuzz/` call these,
 //! and `tests/it/fuzz_corpus.rs` replays the committed corpus (`fuzz/corpus/<target>/`) through
 //! them as plain regression tests, so CI needs no nightly toolchain.
-#![allow(clippy::panic, clippy::expect_used)]
+#![allow(clippy::panic)]
 
 use std::io::Cursor;
 use std::path::Path;

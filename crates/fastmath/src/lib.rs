@@ -254,7 +254,6 @@ fn atan_series(z: f64) -> f64 {
 
 #[cfg(test)]
 mod sin_cos_tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::sin_cos;
     use proptest::prelude::*;
 
@@ -319,7 +318,6 @@ mod sin_cos_tests {
 
 #[cfg(test)]
 mod atan_tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::{atan, sin_cos};
     use proptest::prelude::*;
 
@@ -516,7 +514,6 @@ mod quarter_tests {
 
 #[cfg(test)]
 mod wrap_tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::wrap_angle;
     use proptest::prelude::*;
     use std::f64::consts::{PI, TAU};

@@ -199,7 +199,6 @@ impl<const N: usize, const M: usize> Kernel for FixedKernel<N, M> {
 
 #[cfg(test)]
 mod tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::*;
     use proptest::prelude::*;
 

@@ -91,32 +91,45 @@ impl<'a> JacobianMut<'a> {
         self.data.len() / self.nrows
     }
 
-    /// Set ∂r_i/∂p_j. Out-of-range indices are ignored (checked with a debug assertion).
+    /// Set ∂r_i/∂p_j.
+    ///
+    /// # Panics
+    /// When i ≥ m or j ≥ n: a Jacobian written outside its shape is a bug in the problem, and
+    /// ignoring the write would hide it (as slice indexing does, this panics).
     pub fn set(&mut self, i: usize, j: usize, value: f64) {
-        debug_assert!(
-            i < self.nrows && j < self.ncols(),
-            "Jacobian index out of range"
-        );
-        if i < self.nrows
-            && let Some(x) = self.data.get_mut(j * self.nrows + i)
-        {
-            *x = value;
-        }
+        let at = self.index(i, j);
+        self.data[at] = value;
     }
 
-    /// Read ∂r_i/∂p_j (0 when out of range).
+    /// Read ∂r_i/∂p_j.
+    ///
+    /// # Panics
+    /// When i ≥ m or j ≥ n, as [`set`](Self::set).
     pub fn get(&self, i: usize, j: usize) -> f64 {
-        if i < self.nrows {
-            self.data.get(j * self.nrows + i).copied().unwrap_or(0.0)
-        } else {
-            0.0
-        }
+        self.data[self.index(i, j)]
     }
 
-    /// Column j: ∂r/∂p_j, m entries (empty when out of range).
+    /// Column j: ∂r/∂p_j, m entries.
+    ///
+    /// # Panics
+    /// When j ≥ n, as [`set`](Self::set).
     pub fn column_mut(&mut self, j: usize) -> &mut [f64] {
-        let m = self.nrows;
-        self.data.get_mut(j * m..(j + 1) * m).unwrap_or(&mut [])
+        let (m, n) = (self.nrows, self.ncols());
+        assert!(
+            j < n,
+            "Jacobian column {j} out of range: the Jacobian has {n} columns"
+        );
+        &mut self.data[j * m..(j + 1) * m]
+    }
+
+    /// The storage index of (i, j), asserting it is inside the m × n shape.
+    fn index(&self, i: usize, j: usize) -> usize {
+        let (m, n) = (self.nrows, self.ncols());
+        assert!(
+            i < m && j < n,
+            "Jacobian entry ({i}, {j}) out of range: the Jacobian is {m} × {n}"
+        );
+        j * m + i
     }
 
     /// The whole column-major storage.
@@ -172,5 +185,34 @@ where
 
     fn residuals(&mut self, p: &[f64], r: &mut [f64]) -> Result<(), E> {
         (self.f)(p, r)
+    }
+}
+
+#[cfg(test)]
+mod jacobian_mut_tests {
+    use super::JacobianMut;
+
+    #[test]
+    fn entries_are_column_major() {
+        let mut data = [0.0; 6];
+        let mut j = JacobianMut::new(&mut data, 2).unwrap();
+        j.set(1, 2, 5.0);
+        j.column_mut(0)[1] = 3.0;
+        assert_eq!(j.get(1, 2), 5.0);
+        assert_eq!(data, [0.0, 3.0, 0.0, 0.0, 0.0, 5.0]);
+    }
+
+    #[test]
+    #[should_panic(expected = "Jacobian entry (2, 0) out of range: the Jacobian is 2 × 3")]
+    fn a_write_outside_the_shape_is_a_bug_not_ignored() {
+        let mut data = [0.0; 6];
+        JacobianMut::new(&mut data, 2).unwrap().set(2, 0, 1.0);
+    }
+
+    #[test]
+    #[should_panic(expected = "Jacobian column 3 out of range")]
+    fn a_column_outside_the_shape_is_a_bug() {
+        let mut data = [0.0; 6];
+        let _ = JacobianMut::new(&mut data, 2).unwrap().column_mut(3);
     }
 }

@@ -1,5 +1,4 @@
 //! The paper's §6.1 crater example: plan with the 2D and 3D generators and compare.
-#![allow(clippy::print_stdout)]
 
 use roughtraj::inverse::InverseError;
 use roughtraj::{PlanError, Scenario};

@@ -54,7 +54,6 @@ pub fn oracle_waves() -> Result<Sum<Wave>, ParameterError> {
 
 #[cfg(test)]
 mod tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::*;
     use roughtraj_terrain::Terrain;
 

@@ -1,5 +1,5 @@
 //! Integration tests for roughtraj-actuator: kinematics, dynamics, slip, the whole model, specs.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod dynamics;
 mod kinematics;

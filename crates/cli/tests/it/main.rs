@@ -1,6 +1,6 @@
 //! Integration tests of the `roughtraj` binary: run it, then check its outputs against the
 //! terrain built independently from the same spec.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod common;
 mod demo;

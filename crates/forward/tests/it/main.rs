@@ -1,5 +1,5 @@
 //! Integration tests of roughtraj-forward: closed-form motions, integrator order, slopes, lags.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod controls;
 mod integration;

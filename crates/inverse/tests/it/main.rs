@@ -1,6 +1,6 @@
 //! Integration tests of roughtraj-inverse: the paper's crater, planar goals, reachable random
 //! goals on rough terrain, and failures that must be typed errors.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod closed_form;
 mod common;

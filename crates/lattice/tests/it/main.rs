@@ -1,6 +1,6 @@
 //! Integration tests of roughtraj-lattice: the planners' loader assumptions on the produced
 //! files, the poses against an independent integration, symmetry, determinism and shards.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod common;
 mod determinism;

@@ -1,6 +1,6 @@
 //! Integration tests for roughtraj-newton: problems with known answers, failure handling,
 //! option validation, allocation counts.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod common;
 mod failures;

@@ -1,5 +1,5 @@
 //! Integration tests of the roughtraj facade: scenarios, vehicles, the planner.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 use std::path::Path;
 

@@ -1,6 +1,6 @@
 //! Integration tests of roughtraj-suspension: closed forms, finite differences, brute-force
 //! contacts, an independent simulator's results, and error handling.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod common;
 mod errors;

@@ -1,5 +1,5 @@
 //! Integration tests for roughtraj-terrain: analytic gradients, grids, file formats, specs.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod analytic;
 mod compose;

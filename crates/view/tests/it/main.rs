@@ -1,5 +1,5 @@
 //! Integration tests of roughtraj-view: the page is self-contained and its data is the plan's.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 use base64::Engine as _;
 use roughtraj_actuator::{Actuation, BodyVelocity};
