@@ -1,5 +1,6 @@
 //! Test data shared by roughtraj's tests, benchmarks and experiments — one definition each, so
-//! they cannot drift apart (dev-only: `publish = false`; crates take it as a dev-dependency).
+//! they cannot drift apart (dev-only, never published: crates take it as a dev-dependency; see
+//! its Cargo.toml).
 //!
 //! - [`SeededRng`]: a seedable, deterministic generator (SplitMix64 from `rand_xoshiro`), with
 //!   independent per-trial [streams](SeededRng::stream) and the uniform draws the test data
