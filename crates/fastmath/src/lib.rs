@@ -7,9 +7,9 @@
 //! for `atan` (2.3e-16·|atan x|). [`sin_cos_quarter`] and [`atan_div`] are shorter-latency
 //! variants for small angles and for atan(y/x) without forming the quotient.
 //!
-//! The tests compare every function with the `libm` crate (an independent port of musl's
-//! libm) over its documented range (tests/libm_oracle.rs). The constants are fdlibm's; its
-//! copyright notice is in the crate's NOTICE file.
+//! The tests compare every trigonometric function with the `libm` crate (an independent port
+//! of musl's libm) over its documented range (tests/libm_oracle.rs). The constants are
+//! fdlibm's; its copyright notice is in the crate's NOTICE file.
 //!
 //! ```
 //! let (s, c) = roughtraj_fastmath::sin_cos(0.3);
