@@ -1,22 +1,22 @@
 //! Criterion benchmarks for roughtraj-forward: a Rocky 7 forward simulation of about 7 m over
 //! the §6.1 crater (the converged 3D solution's controls), terminal-only, Euler and RK4, at
 //! distance steps of 2.5 cm and 2 cm. Throughput is reported in simulation steps.
-#![allow(clippy::expect_used, clippy::print_stderr)]
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use roughtraj_actuator::Actuation;
 use roughtraj_benches::setup::{
-    ActuatorVariant, CRATER_GOAL, crater, origin, rocky7_generator, rocky7_settler,
+    ActuatorVariant, crater, crater_goal, origin, rocky7_generator, rocky7_settler,
 };
 use roughtraj_forward::{Controls, Integrator, SimOptions, Simulator};
 
 fn forward_crater(c: &mut Criterion) {
     let terrain = crater().expect("valid crater");
+    let goal = crater_goal().expect("the crater example");
     let start = origin(1.0);
     let solution = rocky7_generator(Actuation::rocky7_ideal())
         .expect("generator")
-        .generate(&terrain, &start, &CRATER_GOAL)
+        .generate(&terrain, &start, &goal)
         .expect("the crater solve converges");
     let controls = *solution.controls();
     let mut group = c.benchmark_group("forward/crater_7m");
@@ -58,7 +58,11 @@ fn forward_crater_jacobian(c: &mut Criterion) {
     let start = origin(1.0);
     let solution = rocky7_generator(Actuation::rocky7_ideal())
         .expect("generator")
-        .generate(&terrain, &start, &CRATER_GOAL)
+        .generate(
+            &terrain,
+            &start,
+            &crater_goal().expect("the crater example"),
+        )
         .expect("the crater solve converges");
     let controls = *solution.controls();
     let mut group = c.benchmark_group("forward/crater_default");

@@ -2,13 +2,12 @@
 //! 3 m left, yaw 0.5 rad) on each flat model, the 150-goal planar grid (`inverse/planar/...`),
 //! and the full §6.1 crater generation (2D seed + 3D solve) with ideal actuators and with lag
 //! (0.1 s / 0.2 s) and 5% slip. Iteration counts are printed at set-up.
-#![allow(clippy::expect_used, clippy::print_stderr)]
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use roughtraj_benches::planar;
-use roughtraj_benches::setup::{ActuatorVariant, CRATER_GOAL, crater, origin, rocky7_generator};
+use roughtraj_benches::setup::{ActuatorVariant, crater, crater_goal, origin, rocky7_generator};
 use roughtraj_inverse::{FlatModel, Goal};
 
 fn inverse(c: &mut Criterion) {
@@ -71,6 +70,7 @@ fn inverse(c: &mut Criterion) {
     group.finish();
 
     let terrain = crater().expect("crater");
+    let goal = crater_goal().expect("the crater example");
     let mut group = c.benchmark_group("inverse/crater");
     group
         .sample_size(10)
@@ -79,14 +79,14 @@ fn inverse(c: &mut Criterion) {
         let mut generator =
             rocky7_generator(variant.actuation().expect("actuation")).expect("generator");
         let s = generator
-            .generate(&terrain, &start, &CRATER_GOAL)
+            .generate(&terrain, &start, &goal)
             .expect("converges");
         eprintln!(
             "inverse/crater/{variant:?}: flat {} iterations, 3D {} iterations, {} simulations",
             s.flat.iterations, s.stage.iterations, s.stage.simulations
         );
         group.bench_function(format!("{variant:?}"), |b| {
-            b.iter(|| black_box(generator.generate(&terrain, &start, black_box(&CRATER_GOAL))))
+            b.iter(|| black_box(generator.generate(&terrain, &start, black_box(&goal))))
         });
     }
     group.finish();
