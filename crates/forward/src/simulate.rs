@@ -245,15 +245,9 @@ impl<'a> AttitudeSource<'a> {
     }
 }
 
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(angle: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    let mut a = angle.rem_euclid(TAU);
-    if a > PI {
-        a -= TAU;
-    }
-    a
-}
+/// Wraps an angle to (−π, π] (angles already in range are returned unchanged): the one
+/// definition, in roughtraj-fastmath.
+pub use roughtraj_fastmath::wrap_angle;
 
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Pose3 {
