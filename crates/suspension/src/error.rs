@@ -85,9 +85,11 @@ pub enum SettleError {
         #[source]
         source: TerrainError,
     },
-    /// The converged configuration puts a joint outside its limit: the rover cannot stand there.
+    /// A joint must pass its limit and no wheel can lift to let it stop there (no release of
+    /// the active set meets the joint's bound with every gap opening): the rover cannot stand
+    /// on this pose within its joint travel.
     #[error(
-        "joint {joint} would be at {angle_rad:.6} rad, outside its limit [{min_rad}, {max_rad}] rad; the rover cannot stand on this pose (or disable SettleOptions::check_joint_limits)"
+        "joint {joint} would be at {angle_rad:.6} rad, outside its limit [{min_rad}, {max_rad}] rad, and no wheel can lift to let it stop at the limit; the rover cannot stand on this pose (or disable SettleOptions::check_joint_limits)"
     )]
     JointLimit {
         /// The joint's name.
@@ -112,6 +114,18 @@ pub enum SettleError {
         max_residual: f64,
         /// Why the solver stopped.
         reason: StopReason,
+    },
+    /// The active set (touching wheels, locked joints) kept changing: after
+    /// [`crate::MAX_ACTIVE_SET_CHANGES`] changes (or with no change left that opens every gap) a
+    /// wheel was still below the terrain or a joint past its limit.
+    #[error(
+        "the wheels touching and the joints at their limits did not settle after {changes} changes; the terrain is too rough at the wheel scale here (smooth it, or seed closer, e.g. with the previous pose's configuration)"
+    )]
+    ActiveSetNotSettled {
+        /// Set changes made.
+        changes: usize,
+        /// The last configuration solved (its active set's equations met).
+        best: Box<Configuration>,
     },
     /// The contact point search on one wheel's rim did not converge (terrain curvature larger
     /// than the wheel's, or a discontinuous gradient).

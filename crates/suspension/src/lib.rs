@@ -24,8 +24,31 @@
 //!
 //! Newton's method drives `e(u) = 0` with the analytic Jacobian
 //! `∂e_i/∂u_j = N_i · ∂p_i/∂u_j`, `N_i = (−h_x, −h_y, 1)` at the contact point (by the envelope
-//! theorem the rim angle's variation drops out). Rocky 7 has 6 unknowns and 6 residuals; a rigid
-//! chassis with more than 3 wheels is solved in the least-squares sense.
+//! theorem the rim angle's variation drops out). Rocky 7 has 6 unknowns and 6 residuals.
+//!
+//! # Joint limits and lifted wheels: the active set
+//! A joint stops at its limit and a wheel lifts; a rigid chassis with more than 3 wheels rests
+//! on 3 of them on uneven ground. The settle holds an *active set* of as many equations as
+//! unknowns — the touching wheels' contacts (`e_i = 0`) and the joints locked at a limit
+//! (`j_k = bound`, a linear equation on the coordinates that eliminates one of them, so the
+//! joint sits exactly at its bound) — and requires every other wheel's gap `e_i ≥ 0` and every
+//! other joint within its limits. Newton solves the set's reduced square system; the most
+//! violated inequality then enters the set, and the equation that leaves is chosen by a
+//! dual-simplex ratio test on the linearisation (`Gᵀy = g_entering`, `Gᵀλ = ∂z_P/∂u`: among the
+//! equations with `y_c > 0`, whose release lets the entering inequality be met with their own
+//! margin opening, the one minimising `max(λ_c, 0)/y_c`, `λ` the reactions of a unit weight at
+//! the load point P — [`Settler::set_load_point_m`], by default the centroid of the wheel
+//! centres; the centre of mass when known). The loop stops when every gap is ≥ 0 and every joint within its limits
+//! (at most [`MAX_ACTIVE_SET_CHANGES`] changes; [`SettleError::ActiveSetNotSettled`] otherwise).
+//! Each set is solved exactly, not penalised. The weight only chooses between feasible sets (a
+//! four-wheeler on a twisted surface rocks on its high diagonal: it takes the side whose support
+//! triangle holds the load point); whether the centre of mass is over the support is for the
+//! hazard measures. [`Configuration::wheel_in_contact`], [`Configuration::wheel_gap_m`]
+//! (clearance ≥ 0) and [`Configuration::joint_at_limit`] report the set, a warm start re-solves
+//! the seed's set (no search along a path), and [`Settler::sensitivity`] differentiates the
+//! set's system (a locked joint's derivative is zero; a lifted wheel's equation drops out).
+//! Where no joint reaches a limit and there are as many wheels as unknowns the set is every
+//! wheel and the settle is the plain Newton solve, bit for bit.
 //!
 //! # Precision
 //! The default tolerance is 1e-9 m on every contact residual ([`SettleOptions::tolerance_m`]).
@@ -58,6 +81,10 @@
 //! let next = settler.settle(&ground, PlanarPose { x: 1.01, ..pose }, Some(&first), &[]).unwrap();
 //! assert_eq!(next.joints().len(), 4); // rocker_left, rocker_right, bogie_left, bogie_right
 //! assert!(next.iterations <= 3);
+//! // On a plane every wheel touches and no joint is at a stop.
+//! assert_eq!(next.wheels_in_contact(), 6);
+//! assert!((0..6).all(|i| next.wheel_in_contact(i) && next.wheel_gap_m(i) == 0.0));
+//! assert!((0..4).all(|k| !next.joint_at_limit(k)));
 //! // How the configuration moves with the pose: on this plane, climbing 1 m along +x raises
 //! // the rover 0.1 m, and turning it changes roll and pitch but not the altitude's slope.
 //! let d = settler.sensitivity(&ground, &next, &[]).unwrap();
@@ -66,6 +93,7 @@
 //! assert_eq!(d.x.joints().len(), 4);
 //! ```
 
+mod active_set;
 mod contact;
 mod error;
 pub mod hazard;
@@ -81,7 +109,8 @@ pub use error::{GeometryError, SettleError, StopReason};
 pub use rigid::RigidChassis;
 pub use rocker_bogie::{RockerBogie, RockerBogieGeometry, RockerBogieSide};
 pub use settle::{
-    Evaluation, MAX_UNKNOWNS, Sensitivity, SettleOptions, Settler, StateDerivative, SuspensionState,
+    Evaluation, MAX_ACTIVE_SET_CHANGES, MAX_UNKNOWNS, Sensitivity, SettleOptions, Settler,
+    StateDerivative, SuspensionState,
 };
 pub use suspension::{JointLimit, Suspension, WheelFrame};
 
@@ -151,6 +180,13 @@ pub struct Configuration {
     contact_angle_sin_cos: [(f64, f64); MAX_WHEELS],
     wheel_count: usize,
     contact_model: Option<ContactModel>,
+    /// The settle's active set (which wheels touched, which joints were locked); `None` for a
+    /// hand-made seed. A warm start re-solves it.
+    active: Option<active_set::ActiveSet>,
+    /// The settle's tolerance, m: a lifted wheel whose gap is within it also counts as touching.
+    touch_tolerance_m: f64,
+    /// Bit `k`: joint `k` is at (or, with limits unchecked, beyond) one of its limits.
+    joints_at_limit: u16,
 }
 
 impl Configuration {
@@ -194,6 +230,9 @@ impl Configuration {
             contact_angle_sin_cos: [(0.0, 1.0); MAX_WHEELS],
             wheel_count: 0,
             contact_model: None,
+            active: None,
+            touch_tolerance_m: 0.0,
+            joints_at_limit: 0,
         })
     }
 
@@ -222,6 +261,46 @@ impl Configuration {
     /// The contact model the configuration was settled with (`None` for a hand-made seed).
     pub fn contact_model(&self) -> Option<ContactModel> {
         self.contact_model
+    }
+
+    /// Whether wheel `i` ([`Suspension::wheel_names`] order) touches the terrain: the settle
+    /// held it on the ground (its residual within the tolerance), or it was free and its gap is
+    /// within the tolerance anyway. False for a lifted wheel, an index out of range and a
+    /// hand-made configuration.
+    pub fn wheel_in_contact(&self, i: usize) -> bool {
+        i < self.wheel_count
+            && (self.active.is_some_and(|s| s.touches(i))
+                || self
+                    .contacts
+                    .get(i)
+                    .is_some_and(|c| c.residual <= self.touch_tolerance_m))
+    }
+
+    /// Wheel `i`'s gap, m: the vertical clearance of its lowest point (the contact point) above
+    /// the terrain, ≥ 0 — the clearance of a lifted wheel, 0 for a touching one (whose residual,
+    /// within the tolerance, is in [`contacts`](Self::contacts)). NaN for an index out of range
+    /// or a hand-made configuration.
+    pub fn wheel_gap_m(&self, i: usize) -> f64 {
+        match self.contacts().get(i) {
+            Some(_) if self.wheel_in_contact(i) => 0.0,
+            Some(c) => c.residual.max(0.0),
+            None => f64::NAN,
+        }
+    }
+
+    /// Whether joint `k` ([`Suspension::joint_names`] order) is at one of its limits: locked
+    /// there by the settle (a wheel lifted instead), or coupled to a locked joint and so at its
+    /// own bound (Rocky 7's rocker_right when rocker_left is locked). False for an index out of
+    /// range and a hand-made configuration.
+    pub fn joint_at_limit(&self, k: usize) -> bool {
+        k < self.joint_count && k < 16 && self.joints_at_limit & (1 << k) != 0
+    }
+
+    /// Number of wheels touching the terrain ([`wheel_in_contact`](Self::wheel_in_contact)).
+    pub fn wheels_in_contact(&self) -> usize {
+        (0..self.wheel_count)
+            .filter(|&i| self.wheel_in_contact(i))
+            .count()
     }
 
     /// Body-to-world rotation `Rz(yaw)·Ry(pitch)·Rx(roll)`.

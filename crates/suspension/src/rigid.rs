@@ -8,9 +8,11 @@ use crate::{MAX_JOINTS, MAX_WHEELS};
 
 /// A rigid chassis with 3 to [`MAX_WHEELS`] wheels fixed to the body (no suspension joints).
 ///
-/// The unknowns are z, roll and pitch only: three wheels determine them exactly, more wheels
-/// are fitted in the least-squares sense (the residuals of a four-wheeled chassis on a twisted
-/// surface cannot all vanish). Each wheel's axle is the body's y axis, turned by its steering
+/// The unknowns are z, roll and pitch only: three wheels determine them exactly. With more
+/// wheels the chassis rests on three of them and the others hang (a four-wheeled chassis on a
+/// twisted surface cannot touch with all four): the settle's active set finds the three whose
+/// plane leaves every other wheel on or above the terrain (see [`crate::Settler::settle`]) and
+/// [`crate::Configuration::wheel_in_contact`] reports them. Each wheel's axle is the body's y axis, turned by its steering
 /// angle about the body's z axis through the wheel centre.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RigidChassis {

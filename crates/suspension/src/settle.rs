@@ -6,6 +6,7 @@ use roughtraj_newton::{
 };
 use roughtraj_terrain::Terrain;
 
+use crate::active_set::{ActiveSet, Constraint, Reduction};
 use crate::contact::{
     self, Contact, ContactFailure, ContactModel, RimStart, TangentPlane, wrap_angle,
 };
@@ -15,6 +16,15 @@ use crate::{Configuration, MAX_JOINTS, MAX_WHEELS, PlanarPose, WheelContact};
 
 /// Most unknowns the solver can carry: z, roll, pitch and [`MAX_JOINTS`] coordinates.
 pub const MAX_UNKNOWNS: usize = 3 + MAX_JOINTS;
+
+/// Most changes of the active set (a wheel lifting or touching down, a joint locking or
+/// unlocking) one settle may make before it fails with [`SettleError::ActiveSetNotSettled`].
+/// Each change costs one Newton solve of the new set; a real rover needs one per joint that
+/// reaches its limit (a rigid chassis: one or two to find its three supporting wheels).
+pub const MAX_ACTIVE_SET_CHANGES: usize = 16;
+
+/// A free joint beyond its limit by more than this (rad) makes the active set lock it.
+const JOINT_LIMIT_SLACK_RAD: f64 = 1e-12;
 
 /// Solver options. Every field has a default (serde too: a table may give any subset of them);
 /// [`SettleOptions::validate`] checks them.
@@ -41,7 +51,9 @@ pub struct SettleOptions {
     pub max_contact_iterations: usize,
     /// Step halvings allowed in the line search. Default 12.
     pub max_step_halvings: usize,
-    /// Whether a solution with a joint outside its limit is an error. Default true.
+    /// Whether the joint limits are physical stops. Default true: a joint that would pass its
+    /// limit is locked there and a wheel lifts instead (the active set, see
+    /// [`Settler::settle`]). False: the limits are ignored (joints may end beyond them).
     pub check_joint_limits: bool,
 }
 
@@ -302,6 +314,15 @@ fn solve_in_place(
     true
 }
 
+/// What one Newton solve of an active set's system did.
+#[derive(Debug, Clone, Copy)]
+struct SetOutcome {
+    iterations: usize,
+    evaluations: usize,
+    /// Why it stopped short of the tolerance (`None`: converged).
+    reason: Option<StopReason>,
+}
+
 /// Failure of one evaluation: which wheel, and why.
 #[derive(Debug, Clone, Copy, thiserror::Error)]
 #[error("contact evaluation failed on wheel {wheel}")]
@@ -539,11 +560,14 @@ impl Workspace {
         ([n.x, n.y, d_yaw], d_steer)
     }
 
-    fn max_abs_residual(&self) -> f64 {
+    /// Largest |contact residual| of the wheels `set` holds on the ground.
+    fn max_abs_residual(&self, set: &ActiveSet) -> f64 {
         self.wheels
             .iter()
             .take(self.rows)
-            .fold(0.0, |m, w| m.max(w.contact.residual.abs()))
+            .enumerate()
+            .filter(|(i, _)| set.touches(*i))
+            .fold(0.0, |m, (_, w)| m.max(w.contact.residual.abs()))
     }
 
     /// The full [`Evaluation`] of the last evaluated state.
@@ -588,6 +612,9 @@ struct ContactProblem<'a> {
     pose: PlanarPose,
     steering: &'a [f64; MAX_WHEELS],
     work: &'a mut Workspace,
+    /// The reduced system of an active set with lifted wheels or locked joints; `None` for
+    /// every wheel touching and no lock (the plain system, unknowns and residuals as they are).
+    reduction: Option<&'a Reduction>,
 }
 
 impl ContactProblem<'_> {
@@ -630,18 +657,34 @@ impl Problem for ContactProblem<'_> {
     type Error = EvalFailure;
 
     fn num_params(&self) -> usize {
-        3 + self.suspension.coordinate_count()
+        match self.reduction {
+            Some(r) => r.free_count(),
+            None => 3 + self.suspension.coordinate_count(),
+        }
     }
 
     fn num_residuals(&self) -> usize {
-        self.suspension.wheel_count()
+        match self.reduction {
+            Some(r) => r.rows().len(),
+            None => self.suspension.wheel_count(),
+        }
     }
 
     fn residuals(&mut self, p: &[f64], r: &mut [f64]) -> Result<(), EvalFailure> {
-        let state = self.state(p);
+        let Some(reduction) = self.reduction else {
+            let state = self.state(p);
+            self.evaluate_state(&state)?;
+            for (r, w) in r.iter_mut().zip(self.work.wheels.iter()) {
+                *r = w.contact.residual;
+            }
+            return Ok(());
+        };
+        // Every wheel is evaluated (the lifted ones' gaps are reported), the touching ones
+        // are the residuals.
+        let state = self.state(&reduction.full(p));
         self.evaluate_state(&state)?;
-        for (r, w) in r.iter_mut().zip(self.work.wheels.iter()) {
-            *r = w.contact.residual;
+        for (r, i) in r.iter_mut().zip(reduction.rows()) {
+            *r = self.work.wheels.get(*i).map_or(0.0, |w| w.contact.residual);
         }
         Ok(())
     }
@@ -650,10 +693,19 @@ impl Problem for ContactProblem<'_> {
         // The engine calls this right after a successful `residuals` at the same point, whose
         // contacts and frames are still in the workspace.
         let cols = jacobian.ncols().min(MAX_UNKNOWNS);
-        for i in 0..jacobian.nrows().min(self.work.rows) {
-            let row = self.work.jacobian_row(i);
+        let Some(reduction) = self.reduction else {
+            for i in 0..jacobian.nrows().min(self.work.rows) {
+                let row = self.work.jacobian_row(i);
+                for (j, v) in row.iter().enumerate().take(cols) {
+                    jacobian.set(i, j, *v);
+                }
+            }
+            return Ok(true);
+        };
+        for (k, i) in reduction.rows().iter().enumerate().take(jacobian.nrows()) {
+            let row = reduction.reduce_row(&self.work.jacobian_row(*i));
             for (j, v) in row.iter().enumerate().take(cols) {
-                jacobian.set(i, j, *v);
+                jacobian.set(k, j, *v);
             }
         }
         Ok(true)
@@ -739,23 +791,33 @@ impl Engine {
 /// Settles a suspension on a terrain: finds z, roll, pitch and the suspension coordinates such
 /// that every wheel touches the ground, for a given planar pose (x, y, yaw).
 ///
-/// The solve is `roughtraj-newton`'s Newton iteration (Gauss-Newton when there are more wheels
-/// than unknowns) on the contact residuals, with the analytic Jacobian, a trust limit and a
-/// backtracking line search; the fixed-size engine keeps it allocation-free. Clone it to use
-/// one per thread.
+/// The solve is `roughtraj-newton`'s Newton iteration on the contact residuals of the active
+/// set (the touching wheels; joints at a limit locked there, see [`settle`](Self::settle)),
+/// with the analytic Jacobian, a trust limit and a backtracking line search; the fixed-size
+/// engines keep it allocation-free (a reduced system's engine is built on its first use). Clone
+/// it to use one per thread.
 #[derive(Debug)]
 pub struct Settler<S: Suspension> {
     suspension: S,
     contact: ContactModel,
     options: SettleOptions,
     engine: Option<Engine>,
+    /// Engines for the square reduced systems of active sets with lifted wheels or locked
+    /// joints, by size (built on first use: each allocates at most once per settler).
+    square_engines: Vec<(usize, Engine)>,
+    /// Where the weight that chooses between feasible active sets acts, body frame, m (`None`:
+    /// the centroid of the wheel centres at zero coordinates).
+    load_point_m: Option<Vector3<f64>>,
     last_evaluations: usize,
+    last_set_changes: usize,
     work: Workspace,
 }
 
 impl<S: Suspension + Clone> Clone for Settler<S> {
     fn clone(&self) -> Self {
-        Self::new(self.suspension.clone(), self.contact, self.options)
+        let mut s = Self::new(self.suspension.clone(), self.contact, self.options);
+        s.load_point_m = self.load_point_m;
+        s
     }
 }
 
@@ -768,7 +830,10 @@ impl<S: Suspension> Settler<S> {
             contact,
             options,
             engine: None,
+            square_engines: Vec::new(),
+            load_point_m: None,
             last_evaluations: 0,
+            last_set_changes: 0,
             work: Workspace::new(),
         };
         s.rebuild();
@@ -776,6 +841,7 @@ impl<S: Suspension> Settler<S> {
     }
 
     fn rebuild(&mut self) {
+        self.square_engines.clear();
         self.engine = match self.validate() {
             Ok(()) => Engine::build(
                 3 + self.suspension.coordinate_count(),
@@ -801,6 +867,40 @@ impl<S: Suspension> Settler<S> {
         &self.options
     }
 
+    /// Where the vehicle's weight acts, body frame, m: the point whose height the active set's
+    /// choices lower (see [`settle`](Self::settle)). By default the centroid of the wheel
+    /// centres at zero joint angles; give the centre of mass when it is known.
+    pub fn load_point_m(&self) -> Vector3<f64> {
+        self.load_point_m.unwrap_or_else(|| {
+            let mut frames = [WheelFrame::ZERO; MAX_WHEELS];
+            self.suspension
+                .wheel_frames(&[0.0; MAX_JOINTS], &[0.0; MAX_WHEELS], &mut frames);
+            let n = self.suspension.wheel_count().clamp(1, MAX_WHEELS);
+            frames
+                .iter()
+                .take(n)
+                .map(|f| f.centre_m)
+                .sum::<Vector3<f64>>()
+                / n as f64
+        })
+    }
+
+    /// Sets the load point (see [`load_point_m`](Self::load_point_m)), body frame, m; the
+    /// centre of mass is the physical choice.
+    ///
+    /// # Errors
+    /// [`SettleError::NonFinite`] for a non-finite coordinate (the load point is unchanged).
+    pub fn set_load_point_m(&mut self, body_m: Vector3<f64>) -> Result<(), SettleError> {
+        if let Some(v) = body_m.iter().find(|v| !v.is_finite()) {
+            return Err(SettleError::NonFinite {
+                what: "load point",
+                value: *v,
+            });
+        }
+        self.load_point_m = Some(body_m);
+        Ok(())
+    }
+
     /// Replaces the options (rebuilds the solver; allocates only for unusual system sizes).
     pub fn set_options(&mut self, options: SettleOptions) {
         self.options = options;
@@ -811,6 +911,13 @@ impl<S: Suspension> Settler<S> {
     /// [`settle`](Self::settle).
     pub fn last_evaluations(&self) -> usize {
         self.last_evaluations
+    }
+
+    /// Changes of the active set (a joint locking at its limit, a wheel lifting or touching
+    /// down) made by the last call to [`settle`](Self::settle): 0 when every wheel touches and
+    /// no joint reaches its limit, and 0 when a warm start's set still holds.
+    pub fn last_set_changes(&self) -> usize {
+        self.last_set_changes
     }
 
     /// The contact residuals and their analytic Jacobian at `state`, for the vehicle at `pose`
@@ -866,11 +973,14 @@ impl<S: Suspension> Settler<S> {
     /// the terrain normals are sampled at the contacts (the rim searches run to 1e-9 m here,
     /// or the settle's `contact_tolerance_m` if tighter). No allocation.
     ///
-    /// With more wheels than unknowns (a rigid chassis with 4+ wheels) the configuration is a
-    /// least-squares fit and this returns the Gauss–Newton sensitivity
-    /// `−(JᵀJ)⁻¹ Jᵀ ∂e/∂pose`: exact when the residuals are zero, otherwise off by terms of the
-    /// order of the residuals times the terrain's curvature (the exact derivative needs the
-    /// terrain's second derivatives, which [`Terrain`] does not provide).
+    /// The system is the configuration's active set (see [`settle`](Self::settle)): only the
+    /// touching wheels' equations take part, and a joint locked at its limit keeps it (its
+    /// derivative is zero; the coordinate it fixes leaves the unknowns). That is the derivative
+    /// while the set holds; at a pose where it changes (a wheel just touching, a joint just
+    /// reaching its stop) the settled configuration has a kink and this is its one-sided
+    /// derivative on the configuration's side. A hand-made configuration (no set) is taken with
+    /// every wheel touching (a rigid chassis with more than 3 wheels: the three the settle
+    /// would start from).
     ///
     /// # Errors
     /// As [`evaluate`](Self::evaluate); [`SettleError::InvalidSuspension`] for a configuration
@@ -937,46 +1047,39 @@ impl<S: Suspension> Settler<S> {
         .map_err(|f| self.failure(f))?;
         let cols = 3 + work.coords;
         let inputs = 3 + rows;
-        // Normal equations for least squares (rows > cols); the square system as it is.
+        // The configuration's active set: touching wheels are the rows, locked joints drop
+        // their coordinate (its derivative is zero), lifted wheels drop out.
+        let joints = self.suspension.joint_names().len();
+        let set = configuration
+            .active
+            .filter(|s| s.fits(rows, joints, cols))
+            .unwrap_or_else(|| self.default_set(&steering));
+        let reduction = Reduction::new(&set, &self.suspension, cols)
+            .filter(|r| r.rows().len() == r.free_count())
+            .ok_or(SettleError::SingularContactJacobian)?;
+        let free = reduction.free_count();
         let mut a = [[0.0; MAX_UNKNOWNS]; MAX_UNKNOWNS];
         let mut b = [[0.0; SENSITIVITY_INPUTS]; MAX_UNKNOWNS];
-        let mut jac = [[0.0; MAX_UNKNOWNS]; MAX_WHEELS];
-        let mut rhs = [[0.0; SENSITIVITY_INPUTS]; MAX_WHEELS];
-        for i in 0..rows {
-            if let (Some(j), Some(r)) = (jac.get_mut(i), rhs.get_mut(i)) {
-                *j = work.jacobian_row(i);
-                let (d_pose, d_steer) = work.pose_row(i, self.contact);
-                r[..3].copy_from_slice(&d_pose);
-                if let Some(v) = r.get_mut(3 + i) {
-                    *v = d_steer;
-                }
+        for ((ar, br), i) in a.iter_mut().zip(b.iter_mut()).zip(reduction.rows()) {
+            *ar = reduction.reduce_row(&work.jacobian_row(*i));
+            let (d_pose, d_steer) = work.pose_row(*i, self.contact);
+            br[..3].copy_from_slice(&d_pose);
+            if let Some(v) = br.get_mut(3 + i) {
+                *v = d_steer;
             }
         }
-        if rows == cols {
-            for ((ar, br), (jr, rr)) in a.iter_mut().zip(b.iter_mut()).zip(jac.iter().zip(&rhs)) {
-                *ar = *jr;
-                *br = *rr;
-            }
-        } else {
-            for (p, (ar, br)) in a.iter_mut().zip(b.iter_mut()).enumerate().take(cols) {
-                for (jr, rr) in jac.iter().zip(&rhs).take(rows) {
-                    let w = jr[p];
-                    for (x, y) in ar.iter_mut().zip(jr).take(cols) {
-                        *x += w * y;
-                    }
-                    for (x, y) in br.iter_mut().zip(rr).take(inputs) {
-                        *x += w * y;
-                    }
-                }
-            }
-        }
-        if !solve_in_place(&mut a, &mut b, cols, inputs) {
+        if !solve_in_place(&mut a, &mut b, free, inputs) {
             return Err(SettleError::SingularContactJacobian);
         }
         let joint_count = self.suspension.joint_names().len().min(MAX_JOINTS);
         let derivative = |input: usize| {
-            // du = −(∂e/∂u)⁻¹ ∂e/∂input.
-            let column = |j: usize| -b.get(j).and_then(|r| r.get(input)).copied().unwrap_or(0.0);
+            // du = −(∂e/∂u)⁻¹ ∂e/∂input on the free unknowns, expanded through the locks.
+            let mut dw = [0.0; MAX_UNKNOWNS];
+            for (d, r) in dw.iter_mut().zip(&b).take(free) {
+                *d = -r.get(input).copied().unwrap_or(0.0);
+            }
+            let du = reduction.expand_derivative(&dw);
+            let column = |j: usize| du.get(j).copied().unwrap_or(0.0);
             let mut d = StateDerivative {
                 z: column(0),
                 roll: column(1),
@@ -999,7 +1102,7 @@ impl<S: Suspension> Settler<S> {
             x: derivative(0),
             y: derivative(1),
             yaw: derivative(2),
-            max_residual: work.max_abs_residual(),
+            max_residual: work.max_abs_residual(&set),
             steering: steering_derivatives,
             wheel_count: rows,
         })
@@ -1013,13 +1116,35 @@ impl<S: Suspension> Settler<S> {
     /// angle per wheel in [`Suspension::wheel_names`] order (0 for fixed wheels), or is empty for
     /// all zero.
     ///
-    /// With more wheels than unknowns (a rigid chassis with 4+ wheels) the result is the
-    /// least-squares configuration and `max_residual` may exceed the tolerance.
+    /// # Joint limits and lifted wheels: the active set
+    /// The solve holds an *active set* of equations, as many as unknowns: the touching wheels'
+    /// contacts (gap = 0) and the joints locked at a limit (angle = bound, its coordinate
+    /// eliminated, so the joint sits exactly there). Every other wheel is free (gap ≥ 0) and
+    /// every other joint within its limits. Newton solves the set's (reduced) system; then the
+    /// most violated inequality — a free joint beyond its limit (first), else a free wheel below
+    /// the terrain by more than the tolerance — enters the set, and the equation that leaves is
+    /// chosen by a dual-simplex ratio test on the linearisation at the solution: among the
+    /// equations whose release lets the entering one be met with the released gap or joint
+    /// margin opening (≥ 0), the one whose load vanishes first, the loads being the contact
+    /// and lock reactions `λ` of a unit weight at the load point ([`load_point_m`](Self::load_point_m);
+    /// `Gᵀλ = ∂z_load/∂u`, `G` the set's constraint gradients). The loop repeats until every gap is ≥ 0 and every joint
+    /// within its limits, at most [`MAX_ACTIVE_SET_CHANGES`] times. The start is the seed's set
+    /// (a warm start re-solves the same set: along a path no search is repeated), else every
+    /// wheel touching (a rigid chassis with more than 3 wheels: the three wheels whose triangle
+    /// best contains the load point, seen from above). The result's
+    /// [`Configuration::wheel_in_contact`], [`Configuration::wheel_gap_m`] and
+    /// [`Configuration::joint_at_limit`] report the set; `max_residual` is over the touching
+    /// wheels. With [`SettleOptions::check_joint_limits`] false no joint is ever locked.
+    ///
+    /// When no joint reaches its limit on a suspension with as many unknowns as wheels (Rocky
+    /// 7), the set is every wheel and the solve is exactly the plain one.
     ///
     /// # Errors
     /// [`SettleError`]: non-finite inputs, a steering slice of the wrong length, a seed of
     /// another suspension, a wheel off the terrain, no convergence (with the best configuration
-    /// found), a joint outside its limit (with the configuration), or an unusable suspension.
+    /// found), a joint that must pass its limit with no wheel able to lift
+    /// ([`SettleError::JointLimit`]), an active set that does not settle
+    /// ([`SettleError::ActiveSetNotSettled`]), or an unusable suspension.
     pub fn settle<T: Terrain + ?Sized>(
         &mut self,
         terrain: &T,
@@ -1028,6 +1153,7 @@ impl<S: Suspension> Settler<S> {
         steering_rad: &[f64],
     ) -> Result<Configuration, SettleError> {
         self.last_evaluations = 0;
+        self.last_set_changes = 0;
         self.validate()?;
         check_pose(&pose)?;
         let steering = self.steering(steering_rad)?;
@@ -1035,9 +1161,10 @@ impl<S: Suspension> Settler<S> {
             self.suspension.wheel_count(),
             3 + self.suspension.coordinate_count(),
         );
+        let joint_count = self.suspension.joint_names().len();
         let terrain: &dyn Terrain = &terrain;
 
-        let state = match seed {
+        let (state, seed_set) = match seed {
             Some(seed) => {
                 if seed.joints().len() != self.suspension.joint_names().len() {
                     return Err(SettleError::InvalidSuspension {
@@ -1070,7 +1197,7 @@ impl<S: Suspension> Settler<S> {
                         _ => RimStart::LOWEST,
                     };
                 }
-                state
+                (state, seed.active.filter(|_| same_model))
             }
             None => {
                 let (state, normals) = self.cold_guess(terrain, &pose, &steering)?;
@@ -1085,23 +1212,141 @@ impl<S: Suspension> Settler<S> {
                         plane: None,
                     };
                 }
-                state
+                (state, None)
             }
         };
 
-        let mut params = [0.0; MAX_UNKNOWNS];
-        params[0] = state.z;
-        params[1] = state.roll;
-        params[2] = state.pitch;
-        for (p, c) in params.iter_mut().skip(3).zip(state.coordinates) {
+        let mut initial = [0.0; MAX_UNKNOWNS];
+        initial[0] = state.z;
+        initial[1] = state.roll;
+        initial[2] = state.pitch;
+        for (p, c) in initial.iter_mut().skip(3).zip(state.coordinates) {
             *p = c;
         }
-        let Some(engine) = self.engine.as_mut() else {
+        let default_set = self.default_set(&steering);
+        let check_limits = self.options.check_joint_limits;
+        let mut set = seed_set
+            .filter(|s| s.fits(rows, joint_count, cols) && (check_limits || !s.has_locks()))
+            .unwrap_or(default_set);
+        // A seed's set that no longer solves is dropped once for the default one.
+        let mut may_restart = set != default_set;
+        let mut params = initial;
+        let (mut iterations, mut changes) = (0, 0);
+        loop {
+            let outcome = self.solve_set(terrain, pose, &steering, &set, &mut params)?;
+            self.last_evaluations += outcome.evaluations;
+            iterations += outcome.iterations;
+            let final_state = state_from_params(params.get(..cols).unwrap_or(&[]));
+            if let Some(reason) = outcome.reason {
+                if may_restart {
+                    may_restart = false;
+                    set = default_set;
+                    params = initial;
+                    continue;
+                }
+                let configuration = self.configuration(&pose, &final_state, iterations, &set);
+                self.last_set_changes = changes;
+                return Err(SettleError::NotConverged {
+                    max_residual: configuration.max_residual,
+                    best: Box::new(configuration),
+                    reason,
+                });
+            }
+            let Some(entering) = self.violation(&final_state, &set) else {
+                self.last_set_changes = changes;
+                return Ok(self.configuration(&pose, &final_state, iterations, &set));
+            };
+            let leaving = if changes < MAX_ACTIVE_SET_CHANGES {
+                self.leaving(&set, entering, cols)
+            } else {
+                None
+            };
+            let Some(leaving) = leaving else {
+                self.last_set_changes = changes;
+                let configuration = self.configuration(&pose, &final_state, iterations, &set);
+                return Err(match entering {
+                    Constraint::Lock { joint, .. } if changes < MAX_ACTIVE_SET_CHANGES => {
+                        let limit = self.suspension.joint_limits().get(joint).copied();
+                        SettleError::JointLimit {
+                            joint: self
+                                .suspension
+                                .joint_names()
+                                .get(joint)
+                                .copied()
+                                .unwrap_or("?"),
+                            angle_rad: configuration
+                                .joints()
+                                .get(joint)
+                                .copied()
+                                .unwrap_or(f64::NAN),
+                            min_rad: limit.map_or(f64::NAN, |l| l.min_rad),
+                            max_rad: limit.map_or(f64::NAN, |l| l.max_rad),
+                            configuration: Box::new(configuration),
+                        }
+                    }
+                    _ => SettleError::ActiveSetNotSettled {
+                        changes,
+                        best: Box::new(configuration),
+                    },
+                });
+            };
+            set = set.without(leaving).with(entering);
+            changes += 1;
+        }
+    }
+
+    /// One Newton solve of `set`'s system from `params` (all unknowns; left at the solution,
+    /// the workspace holding every wheel's contact there).
+    fn solve_set(
+        &mut self,
+        terrain: &dyn Terrain,
+        pose: PlanarPose,
+        steering: &[f64; MAX_WHEELS],
+        set: &ActiveSet,
+        params: &mut [f64; MAX_UNKNOWNS],
+    ) -> Result<SetOutcome, SettleError> {
+        let (rows, cols) = (
+            self.suspension.wheel_count(),
+            3 + self.suspension.coordinate_count(),
+        );
+        let plain = rows == cols && *set == ActiveSet::all_contacts(rows);
+        let reduction = if plain {
+            None
+        } else {
+            Some(
+                Reduction::new(set, &self.suspension, cols)
+                    .filter(|r| r.rows().len() == r.free_count())
+                    .ok_or(SettleError::InvalidSuspension {
+                        reason: "the locked joints' equations are dependent or do not move any coordinate; give joints that each depend on the coordinates through their own combination",
+                    })?,
+            )
+        };
+        let engine = match &reduction {
+            None => self.engine.as_mut(),
+            Some(r) => {
+                let size = r.free_count();
+                let index = match self.square_engines.iter().position(|(n, _)| *n == size) {
+                    Some(i) => Some(i),
+                    None => Engine::build(size, size, &self.options).map(|e| {
+                        self.square_engines.push((size, e));
+                        self.square_engines.len() - 1
+                    }),
+                };
+                index
+                    .and_then(|i| self.square_engines.get_mut(i))
+                    .map(|(_, e)| e)
+            }
+        };
+        let Some(engine) = engine else {
             return Err(SettleError::InvalidOptions {
                 field: "tolerance_m",
                 value: self.options.tolerance_m,
                 hint: "the Newton solver rejected the options; give positive finite tolerances",
             });
+        };
+        let mut p = match &reduction {
+            None => *params,
+            Some(r) => r.reduce(params),
         };
         let mut problem = ContactProblem {
             suspension: &self.suspension,
@@ -1109,10 +1354,15 @@ impl<S: Suspension> Settler<S> {
             contact: self.contact,
             options: &self.options,
             pose,
-            steering: &steering,
+            steering,
             work: &mut self.work,
+            reduction: reduction.as_ref(),
         };
-        let outcome = engine.solve(&mut problem, &mut params);
+        let outcome = engine.solve(&mut problem, &mut p);
+        *params = match &reduction {
+            None => p,
+            Some(r) => r.full(&p),
+        };
         let final_state = state_from_params(params.get(..cols).unwrap_or(&[]));
         let reevaluated = match &outcome {
             // The engine returns the best iterate, which is the last evaluated point on
@@ -1141,8 +1391,9 @@ impl<S: Suspension> Settler<S> {
         if let Some(Err(f)) = reevaluated {
             return Err(self.failure(f));
         }
-        self.last_evaluations = report.residual_evaluations + usize::from(reevaluated.is_some());
-        let least_squares_minimum = rows > cols
+        let equations = reduction.as_ref().map_or(rows, |r| r.rows().len());
+        let unknowns = reduction.as_ref().map_or(cols, |r| r.free_count());
+        let least_squares_minimum = equations > unknowns
             && matches!(
                 report.termination,
                 Termination::LocalMinimum | Termination::Stalled
@@ -1158,15 +1409,175 @@ impl<S: Suspension> Settler<S> {
                 Some(StopReason::NonFinite)
             }
         };
-        let configuration = self.configuration(&pose, &final_state, report.iterations);
-        match reason {
-            None => self.check_limits(&configuration).map(|()| configuration),
-            Some(reason) => Err(SettleError::NotConverged {
-                max_residual: configuration.max_residual,
-                best: Box::new(configuration),
-                reason,
-            }),
+        Ok(SetOutcome {
+            iterations: report.iterations,
+            evaluations: report.residual_evaluations + usize::from(reevaluated.is_some()),
+            reason,
+        })
+    }
+
+    /// The set a settle starts from without a seed's: every wheel touching when there are as
+    /// many wheels as unknowns; for a rigid chassis with more wheels, the three whose triangle
+    /// (seen from above, at zero coordinates) best contains the load point — largest
+    /// smallest barycentric coordinate; otherwise the first `unknowns` wheels.
+    fn default_set(&self, steering: &[f64; MAX_WHEELS]) -> ActiveSet {
+        let (rows, cols) = (
+            self.suspension.wheel_count().min(MAX_WHEELS),
+            3 + self.suspension.coordinate_count(),
+        );
+        if rows <= cols {
+            return ActiveSet::all_contacts(rows);
         }
+        if cols != 3 {
+            return ActiveSet::all_contacts(cols);
+        }
+        let mut frames = [WheelFrame::ZERO; MAX_WHEELS];
+        self.suspension
+            .wheel_frames(&[0.0; MAX_JOINTS], steering, &mut frames);
+        let load = self.load_point_m();
+        let xy: [(f64, f64); MAX_WHEELS] =
+            std::array::from_fn(|i| (frames[i].centre_m.x - load.x, frames[i].centre_m.y - load.y));
+        let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+        let mut best = (f64::NEG_INFINITY, ActiveSet::all_contacts(3));
+        for i in 0..rows {
+            for j in i + 1..rows {
+                for k in j + 1..rows {
+                    let (a, b, c) = (xy[i], xy[j], xy[k]);
+                    let d = cross((b.0 - a.0, b.1 - a.1), (c.0 - a.0, c.1 - a.1));
+                    if d.abs() <= 1e-12 {
+                        continue;
+                    }
+                    // Barycentric coordinates of the load point.
+                    let score = (cross(b, c) / d).min(cross(c, a) / d).min(cross(a, b) / d);
+                    if score > best.0 {
+                        best = (
+                            score,
+                            ActiveSet {
+                                contacts: (1 << i) | (1 << j) | (1 << k),
+                                at_min: 0,
+                                at_max: 0,
+                            },
+                        );
+                    }
+                }
+            }
+        }
+        best.1
+    }
+
+    /// The most violated inequality outside `set` at `state` (whose contacts are the
+    /// workspace's): a free joint beyond its limit by more than [`JOINT_LIMIT_SLACK_RAD`]
+    /// (when limits are checked), else a free wheel more than the tolerance below the terrain.
+    fn violation(&self, state: &SuspensionState, set: &ActiveSet) -> Option<Constraint> {
+        if self.options.check_joint_limits && self.suspension.coordinate_count() > 0 {
+            let joints = self.suspension.joints_from_coordinates(&state.coordinates);
+            let mut worst = (JOINT_LIMIT_SLACK_RAD, None);
+            for (k, (limit, angle)) in self
+                .suspension
+                .joint_limits()
+                .iter()
+                .zip(joints)
+                .enumerate()
+            {
+                if set.lock(k).is_some() {
+                    continue;
+                }
+                let angle = wrap_angle(angle);
+                for (excess, upper) in [
+                    (angle - limit.max_rad, true),
+                    (limit.min_rad - angle, false),
+                ] {
+                    if excess > worst.0 {
+                        worst = (excess, Some(Constraint::Lock { joint: k, upper }));
+                    }
+                }
+            }
+            if worst.1.is_some() {
+                return worst.1;
+            }
+        }
+        let mut worst = (self.options.tolerance_m, None);
+        for (i, w) in self.work.wheels.iter().enumerate().take(self.work.rows) {
+            if !set.touches(i) && -w.contact.residual > worst.0 {
+                worst = (-w.contact.residual, Some(Constraint::Contact(i)));
+            }
+        }
+        worst.1
+    }
+
+    /// Gradient of constraint `c`'s margin (a wheel's gap, a joint's distance to its limit)
+    /// with respect to the unknowns, at the workspace's last evaluation.
+    fn margin_gradient(&self, c: Constraint) -> [f64; MAX_UNKNOWNS] {
+        match c {
+            Constraint::Contact(i) => self.work.jacobian_row(i),
+            Constraint::Lock { joint, upper } => {
+                let mut g = [0.0; MAX_UNKNOWNS];
+                let sign = if upper { -1.0 } else { 1.0 };
+                for (i, v) in g.iter_mut().skip(3).enumerate().take(self.work.coords) {
+                    let mut unit = [0.0; MAX_JOINTS];
+                    unit[i] = 1.0;
+                    let rate = self.suspension.joint_rates(&unit);
+                    *v = sign * rate.get(joint).copied().unwrap_or(0.0);
+                }
+                g
+            }
+        }
+    }
+
+    /// The equation of `set` to release for `entering`: the dual-simplex ratio test on the
+    /// linearisation at the workspace's state (see [`settle`](Self::settle)). `None` when no
+    /// release lets the entering inequality be met with the released margin opening.
+    fn leaving(&self, set: &ActiveSet, entering: Constraint, cols: usize) -> Option<Constraint> {
+        let mut active = [Constraint::Contact(0); MAX_UNKNOWNS];
+        let mut count = 0;
+        for c in set.constraints() {
+            *active.get_mut(count)? = c;
+            count += 1;
+        }
+        if count != cols {
+            return None;
+        }
+        // Gᵀ [y λ] = [g_e, ∂z/∂u]: g_e = Σ y_c g_c, ∂z/∂u = Σ λ_c g_c.
+        let mut a = [[0.0; MAX_UNKNOWNS]; MAX_UNKNOWNS];
+        let mut b = [[0.0; SENSITIVITY_INPUTS]; MAX_UNKNOWNS];
+        for (c, con) in active.iter().enumerate().take(count) {
+            let g = self.margin_gradient(*con);
+            for (r, v) in g.iter().enumerate().take(cols) {
+                a[r][c] = *v;
+            }
+        }
+        let ge = self.margin_gradient(entering);
+        // ∂(height of the load point P)/∂u: 1 for z, (axis × R·P)_z for roll and pitch.
+        let arm = self.work.rotation * self.load_point_m();
+        let load = [
+            1.0,
+            self.work.roll_axis.cross(&arm).z,
+            self.work.pitch_axis.cross(&arm).z,
+        ];
+        for (r, v) in ge.iter().enumerate().take(cols) {
+            b[r][0] = *v;
+            b[r][1] = load.get(r).copied().unwrap_or(0.0);
+        }
+        if !solve_in_place(&mut a, &mut b, cols, 2) {
+            return None;
+        }
+        let scale = b.iter().take(cols).fold(0.0_f64, |m, r| m.max(r[0].abs()));
+        let mut best: Option<(f64, f64, Constraint)> = None;
+        for (con, r) in active.iter().zip(&b).take(count) {
+            let (y, load) = (r[0], r[1]);
+            if y.is_nan() || y <= 1e-9 * scale {
+                continue;
+            }
+            let ratio = load.max(0.0) / y;
+            let better = match best {
+                None => true,
+                Some((q, yb, _)) => ratio < q || (ratio == q && y > yb),
+            };
+            if better {
+                best = Some((ratio, y, *con));
+            }
+        }
+        best.map(|(_, _, c)| c)
     }
 
     fn validate(&self) -> Result<(), SettleError> {
@@ -1315,10 +1726,25 @@ impl<S: Suspension> Settler<S> {
         pose: &PlanarPose,
         state: &SuspensionState,
         iterations: usize,
+        set: &ActiveSet,
     ) -> Configuration {
         let mut joints = self.suspension.joints_from_coordinates(&state.coordinates);
         for j in joints.iter_mut() {
             *j = wrap_angle(*j);
+        }
+        let mut joints_at_limit = 0u16;
+        for (k, (limit, angle)) in self
+            .suspension
+            .joint_limits()
+            .iter()
+            .zip(joints)
+            .enumerate()
+        {
+            if k < 16
+                && (set.lock(k).is_some() || !(limit.min_rad < angle && angle < limit.max_rad))
+            {
+                joints_at_limit |= 1 << k;
+            }
         }
         let w = &self.work;
         let mut contacts = [WheelContact::NONE; MAX_WHEELS];
@@ -1344,7 +1770,7 @@ impl<S: Suspension> Settler<S> {
             roll: wrap_angle(state.roll),
             pitch: wrap_angle(state.pitch),
             iterations,
-            max_residual: w.max_abs_residual(),
+            max_residual: w.max_abs_residual(set),
             joints,
             joint_count: self.suspension.joint_names().len().min(MAX_JOINTS),
             contacts,
@@ -1353,30 +1779,10 @@ impl<S: Suspension> Settler<S> {
             contact_angle_sin_cos: angle_sin_cos,
             wheel_count: w.rows,
             contact_model: Some(self.contact),
+            active: Some(*set),
+            touch_tolerance_m: self.options.tolerance_m,
+            joints_at_limit,
         }
-    }
-
-    fn check_limits(&self, configuration: &Configuration) -> Result<(), SettleError> {
-        if self.options.check_joint_limits {
-            for ((name, limit), angle) in self
-                .suspension
-                .joint_names()
-                .iter()
-                .zip(self.suspension.joint_limits())
-                .zip(configuration.joints())
-            {
-                if !limit.contains(*angle) {
-                    return Err(SettleError::JointLimit {
-                        joint: name,
-                        angle_rad: *angle,
-                        min_rad: limit.min_rad,
-                        max_rad: limit.max_rad,
-                        configuration: Box::new(*configuration),
-                    });
-                }
-            }
-        }
-        Ok(())
     }
 }
 

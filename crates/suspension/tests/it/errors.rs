@@ -60,7 +60,8 @@ fn a_wheel_beyond_the_map_edge_is_off_terrain() {
 }
 
 #[test]
-fn a_pose_needing_more_joint_travel_than_allowed_is_a_joint_limit_error() {
+fn a_pose_needing_more_joint_travel_than_allowed_locks_the_joints_and_lifts_wheels() {
+    // Was an error (`SettleError::JointLimit`) before joint limits became physical stops.
     let mut geometry = RockerBogieGeometry::rocky7();
     geometry.bogie_limit = JointLimit::symmetric(1e-3);
     let mut settler = Settler::new(
@@ -73,25 +74,21 @@ fn a_pose_needing_more_joint_travel_than_allowed_is_a_joint_limit_error() {
         y: 1.122,
         yaw: -1.526,
     };
-    // The oracle settles (almost) this pose with bogies at 0.0353 and 0.0367 rad.
-    match settler.settle(&Waves::oracle(), pose, None, &[]) {
-        Err(SettleError::JointLimit {
-            joint,
-            angle_rad,
-            configuration,
-            ..
-        }) => {
-            assert!(joint.starts_with("bogie"));
-            assert!(angle_rad.abs() > 1e-3);
-            assert!(configuration.max_residual < 1e-6);
-        }
-        other => panic!("expected JointLimit, got {other:?}"),
+    // The oracle settles (almost) this pose with bogies at 0.0353 and 0.0367 rad: both stop at
+    // 1e-3 rad and each side lifts a wheel.
+    let c = settler.settle(&Waves::oracle(), pose, None, &[]).unwrap();
+    for k in [2, 3] {
+        assert!(c.joint_at_limit(k));
+        assert_eq!(c.joints()[k].abs(), 1e-3);
     }
+    assert_eq!(c.wheels_in_contact(), 4);
+    assert!(c.max_residual <= 1e-9);
     settler.set_options(SettleOptions {
         check_joint_limits: false,
         ..SettleOptions::default()
     });
-    assert!(settler.settle(&Waves::oracle(), pose, None, &[]).is_ok());
+    let free = settler.settle(&Waves::oracle(), pose, None, &[]).unwrap();
+    assert!(free.joints()[2].abs() > 1e-3 && free.wheels_in_contact() == 6);
 }
 
 #[test]

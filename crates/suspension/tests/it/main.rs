@@ -5,6 +5,7 @@
 mod common;
 mod errors;
 mod jacobian;
+mod limits;
 mod oracle;
 mod planes;
 mod random_terrain;

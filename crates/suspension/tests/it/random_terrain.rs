@@ -190,7 +190,8 @@ fn three_wheeled_rigid_chassis_touches_random_terrains() {
 }
 
 #[test]
-fn four_wheeled_rigid_chassis_is_a_least_squares_minimum_on_a_twisted_surface() {
+fn four_wheeled_rigid_chassis_rests_on_three_wheels_on_a_twisted_surface() {
+    // Was a least-squares fit of all four wheels (physically wrong: it rests on three).
     let chassis = RigidChassis::four_wheeled(0.6, 0.5, 0.0, 0.1).unwrap();
     let mut settler = Settler::new(chassis, ContactModel::Vertical, SettleOptions::default());
     let terrain = Waves::oracle();
@@ -200,29 +201,21 @@ fn four_wheeled_rigid_chassis_is_a_least_squares_minimum_on_a_twisted_surface() 
         yaw: 0.8,
     };
     let c = settler.settle(&terrain, pose, None, &[]).unwrap();
-    assert!(
-        c.max_residual > 1e-4,
-        "a twisted surface cannot be met by four rigid wheels"
-    );
-    // Independent residuals: vertical clearance of each centre minus the radius.
-    let cost = |z: f64, roll: f64, pitch: f64| {
-        let r = attitude(pose.yaw, pitch, roll);
-        [(0.3, 0.25), (-0.3, 0.25), (0.3, -0.25), (-0.3, -0.25)]
-            .iter()
-            .map(|&(x, y)| {
-                let c = Vector3::new(pose.x, pose.y, z) + r * Vector3::new(x, y, 0.0);
-                let e = c.z - 0.1 - terrain.eval(c.x, c.y).0;
-                e * e
-            })
-            .sum::<f64>()
-    };
-    let f0 = cost(c.z, c.roll, c.pitch);
-    let h = 1e-5;
-    for d in [[h, 0.0, 0.0], [0.0, h, 0.0], [0.0, 0.0, h]] {
-        let g = (cost(c.z + d[0], c.roll + d[1], c.pitch + d[2])
-            - cost(c.z - d[0], c.roll - d[1], c.pitch - d[2]))
-            / (2.0 * h);
-        assert!(g.abs() < 1e-7, "gradient of the squared residuals {g:e}");
-        assert!(cost(c.z + d[0], c.roll + d[1], c.pitch + d[2]) >= f0 - 1e-15);
+    assert!(c.max_residual <= 1e-9);
+    assert_eq!(c.wheels_in_contact(), 3);
+    // Independent clearances: vertical clearance of each centre minus the radius.
+    let r = attitude(pose.yaw, c.pitch, c.roll);
+    for (i, &(x, y)) in [(0.3, 0.25), (-0.3, 0.25), (0.3, -0.25), (-0.3, -0.25)]
+        .iter()
+        .enumerate()
+    {
+        let centre = Vector3::new(pose.x, pose.y, c.z) + r * Vector3::new(x, y, 0.0);
+        let e = centre.z - 0.1 - terrain.eval(centre.x, centre.y).0;
+        if c.wheel_in_contact(i) {
+            assert!(e.abs() < 1e-9, "wheel {i}: {e:e}");
+        } else {
+            assert!(e > 1e-4, "a twisted surface lifts the fourth wheel: {e:e}");
+            assert!((e - c.wheel_gap_m(i)).abs() < 1e-9);
+        }
     }
 }
