@@ -317,6 +317,8 @@ fn solve_in_place(
 /// What one Newton solve of an active set's system did.
 #[derive(Debug, Clone, Copy)]
 struct SetOutcome {
+    /// The state reached (the workspace holds its contacts).
+    state: SuspensionState,
     iterations: usize,
     evaluations: usize,
     /// Why it stopped short of the tolerance (`None`: converged).
@@ -1054,15 +1056,30 @@ impl<S: Suspension> Settler<S> {
             .active
             .filter(|s| s.fits(rows, joints, cols))
             .unwrap_or_else(|| self.default_set(&steering));
-        let reduction = Reduction::new(&set, &self.suspension, cols)
-            .filter(|r| r.rows().len() == r.free_count())
-            .ok_or(SettleError::SingularContactJacobian)?;
-        let free = reduction.free_count();
+        // Every wheel touching, no lock, as many wheels as unknowns: the plain system.
+        let reduction = if rows == cols && set == ActiveSet::all_contacts(rows) {
+            None
+        } else {
+            Some(
+                Reduction::new(&set, &self.suspension, cols)
+                    .filter(|r| r.rows().len() == r.free_count())
+                    .ok_or(SettleError::SingularContactJacobian)?,
+            )
+        };
+        let free = reduction.as_ref().map_or(cols, |r| r.free_count());
         let mut a = [[0.0; MAX_UNKNOWNS]; MAX_UNKNOWNS];
         let mut b = [[0.0; SENSITIVITY_INPUTS]; MAX_UNKNOWNS];
-        for ((ar, br), i) in a.iter_mut().zip(b.iter_mut()).zip(reduction.rows()) {
-            *ar = reduction.reduce_row(&work.jacobian_row(*i));
-            let (d_pose, d_steer) = work.pose_row(*i, self.contact);
+        for (k, (ar, br)) in a.iter_mut().zip(b.iter_mut()).enumerate().take(free) {
+            let i = reduction
+                .as_ref()
+                .map_or(Some(k), |r| r.rows().get(k).copied())
+                .unwrap_or(0);
+            let row = work.jacobian_row(i);
+            *ar = match &reduction {
+                None => row,
+                Some(r) => r.reduce_row(&row),
+            };
+            let (d_pose, d_steer) = work.pose_row(i, self.contact);
             br[..3].copy_from_slice(&d_pose);
             if let Some(v) = br.get_mut(3 + i) {
                 *v = d_steer;
@@ -1073,13 +1090,19 @@ impl<S: Suspension> Settler<S> {
         }
         let joint_count = self.suspension.joint_names().len().min(MAX_JOINTS);
         let derivative = |input: usize| {
-            // du = −(∂e/∂u)⁻¹ ∂e/∂input on the free unknowns, expanded through the locks.
-            let mut dw = [0.0; MAX_UNKNOWNS];
-            for (d, r) in dw.iter_mut().zip(&b).take(free) {
-                *d = -r.get(input).copied().unwrap_or(0.0);
-            }
-            let du = reduction.expand_derivative(&dw);
-            let column = |j: usize| du.get(j).copied().unwrap_or(0.0);
+            // du = −(∂e/∂u)⁻¹ ∂e/∂input (with locks: on the free unknowns, expanded through
+            // the eliminated ones).
+            let expanded = reduction.as_ref().map(|r| {
+                let mut dw = [0.0; MAX_UNKNOWNS];
+                for (d, row) in dw.iter_mut().zip(&b).take(free) {
+                    *d = -row.get(input).copied().unwrap_or(0.0);
+                }
+                r.expand_derivative(&dw)
+            });
+            let column = |j: usize| match &expanded {
+                None => -b.get(j).and_then(|r| r.get(input)).copied().unwrap_or(0.0),
+                Some(du) => du.get(j).copied().unwrap_or(0.0),
+            };
             let mut d = StateDerivative {
                 z: column(0),
                 roll: column(1),
@@ -1236,7 +1259,7 @@ impl<S: Suspension> Settler<S> {
             let outcome = self.solve_set(terrain, pose, &steering, &set, &mut params)?;
             self.last_evaluations += outcome.evaluations;
             iterations += outcome.iterations;
-            let final_state = state_from_params(params.get(..cols).unwrap_or(&[]));
+            let final_state = outcome.state;
             if let Some(reason) = outcome.reason {
                 if may_restart {
                     may_restart = false;
@@ -1252,9 +1275,10 @@ impl<S: Suspension> Settler<S> {
                     reason,
                 });
             }
-            let Some(entering) = self.violation(&final_state, &set) else {
+            let configuration = self.configuration(&pose, &final_state, iterations, &set);
+            let Some(entering) = self.violation(&configuration, &set) else {
                 self.last_set_changes = changes;
-                return Ok(self.configuration(&pose, &final_state, iterations, &set));
+                return Ok(configuration);
             };
             let leaving = if changes < MAX_ACTIVE_SET_CHANGES {
                 self.leaving(&set, entering, cols)
@@ -1263,7 +1287,6 @@ impl<S: Suspension> Settler<S> {
             };
             let Some(leaving) = leaving else {
                 self.last_set_changes = changes;
-                let configuration = self.configuration(&pose, &final_state, iterations, &set);
                 return Err(match entering {
                     Constraint::Lock { joint, .. } if changes < MAX_ACTIVE_SET_CHANGES => {
                         let limit = self.suspension.joint_limits().get(joint).copied();
@@ -1344,10 +1367,6 @@ impl<S: Suspension> Settler<S> {
                 hint: "the Newton solver rejected the options; give positive finite tolerances",
             });
         };
-        let mut p = match &reduction {
-            None => *params,
-            Some(r) => r.reduce(params),
-        };
         let mut problem = ContactProblem {
             suspension: &self.suspension,
             terrain,
@@ -1358,10 +1377,14 @@ impl<S: Suspension> Settler<S> {
             work: &mut self.work,
             reduction: reduction.as_ref(),
         };
-        let outcome = engine.solve(&mut problem, &mut p);
-        *params = match &reduction {
-            None => p,
-            Some(r) => r.full(&p),
+        let outcome = match &reduction {
+            None => engine.solve(&mut problem, params),
+            Some(r) => {
+                let mut p = r.reduce(params);
+                let outcome = engine.solve(&mut problem, &mut p);
+                *params = r.full(&p);
+                outcome
+            }
         };
         let final_state = state_from_params(params.get(..cols).unwrap_or(&[]));
         let reevaluated = match &outcome {
@@ -1410,6 +1433,7 @@ impl<S: Suspension> Settler<S> {
             }
         };
         Ok(SetOutcome {
+            state: final_state,
             iterations: report.iterations,
             evaluations: report.residual_evaluations + usize::from(reevaluated.is_some()),
             reason,
@@ -1468,21 +1492,21 @@ impl<S: Suspension> Settler<S> {
     /// The most violated inequality outside `set` at `state` (whose contacts are the
     /// workspace's): a free joint beyond its limit by more than [`JOINT_LIMIT_SLACK_RAD`]
     /// (when limits are checked), else a free wheel more than the tolerance below the terrain.
-    fn violation(&self, state: &SuspensionState, set: &ActiveSet) -> Option<Constraint> {
-        if self.options.check_joint_limits && self.suspension.coordinate_count() > 0 {
-            let joints = self.suspension.joints_from_coordinates(&state.coordinates);
+    fn violation(&self, configuration: &Configuration, set: &ActiveSet) -> Option<Constraint> {
+        // The configuration flags every joint at or beyond a limit: only those are looked at.
+        let locked = set.at_min | set.at_max;
+        if self.options.check_joint_limits && configuration.joints_at_limit & !locked != 0 {
             let mut worst = (JOINT_LIMIT_SLACK_RAD, None);
             for (k, (limit, angle)) in self
                 .suspension
                 .joint_limits()
                 .iter()
-                .zip(joints)
+                .zip(configuration.joints())
                 .enumerate()
             {
                 if set.lock(k).is_some() {
                     continue;
                 }
-                let angle = wrap_angle(angle);
                 for (excess, upper) in [
                     (angle - limit.max_rad, true),
                     (limit.min_rad - angle, false),
@@ -1496,8 +1520,12 @@ impl<S: Suspension> Settler<S> {
                 return worst.1;
             }
         }
+        let rows = self.work.rows;
+        if set.contacts == ActiveSet::all_contacts(rows).contacts {
+            return None;
+        }
         let mut worst = (self.options.tolerance_m, None);
-        for (i, w) in self.work.wheels.iter().enumerate().take(self.work.rows) {
+        for (i, w) in self.work.wheels.iter().enumerate().take(rows) {
             if !set.touches(i) && -w.contact.residual > worst.0 {
                 worst = (-w.contact.residual, Some(Constraint::Contact(i)));
             }
@@ -1732,19 +1760,18 @@ impl<S: Suspension> Settler<S> {
         for j in joints.iter_mut() {
             *j = wrap_angle(*j);
         }
-        let mut joints_at_limit = 0u16;
+        // Locked joints, and any joint at or beyond a limit (e.g. coupled to a locked one).
+        let mut joints_at_limit = set.at_min | set.at_max;
         for (k, (limit, angle)) in self
             .suspension
             .joint_limits()
             .iter()
             .zip(joints)
             .enumerate()
+            .take(16)
         {
-            if k < 16
-                && (set.lock(k).is_some() || !(limit.min_rad < angle && angle < limit.max_rad))
-            {
-                joints_at_limit |= 1 << k;
-            }
+            let inside = (limit.min_rad < angle) & (angle < limit.max_rad);
+            joints_at_limit |= u16::from(!inside) << k;
         }
         let w = &self.work;
         let mut contacts = [WheelContact::NONE; MAX_WHEELS];
