@@ -2,15 +2,21 @@
 //! cold (no seed: best-fit-plane guess) and warm (seeded from the configuration settled 2 cm
 //! away), on the oracle's two-wave analytic terrain and on a bicubic grid sampled from it; and the
 //! forward simulator's pattern, a chain of settles 2.5 cm apart each seeded by the previous one;
-//! and the sensitivity (implicit-function-theorem derivatives) of a settled configuration.
+//! and the sensitivity (implicit-function-theorem derivatives) of a settled configuration; and
+//! the active-set settle when a joint limit is hit (a bogie at its stop on a step, its rear
+//! wheel lifted), cold and warm.
 #![allow(clippy::expect_used)]
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use roughtraj_suspension::{
-    Configuration, ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler,
+    Configuration, ContactModel, JointLimit, PlanarPose, RockerBogie, RockerBogieGeometry,
+    SettleOptions, Settler,
 };
-use roughtraj_terrain::{Grid, GridGeometry, GridTerrain, Interpolation, Sum, Terrain, Wave};
+use roughtraj_terrain::{
+    Domain, Grid, GridGeometry, GridTerrain, Interpolation, Sum, Terrain, TerrainError,
+    TerrainSample, Wave,
+};
 
 const N: usize = 64;
 
@@ -131,6 +137,78 @@ fn bench_terrain<T: Terrain>(c: &mut Criterion, name: &str, terrain: &T) {
     );
 }
 
+/// A smooth 6 cm step on the left half: `h = H·σ(x/w)·σ(y/w_y)`, `σ(u) = (1 + tanh u)/2`
+/// (w = 5 cm, w_y = 4 cm), as in the suspension crate's limit tests.
+#[derive(Debug, Clone, Copy)]
+struct LeftStep;
+
+impl Terrain for LeftStep {
+    fn sample(&self, x: f64, y: f64) -> Result<TerrainSample, TerrainError> {
+        let (h, w, wy) = (0.06, 0.05, 0.04);
+        let (tx, ty) = ((x / w).tanh(), (y / wy).tanh());
+        let (sx, sy) = (0.5 * (1.0 + tx), 0.5 * (1.0 + ty));
+        Ok(TerrainSample {
+            height: h * sx * sy,
+            dz_dx: h * sy * 0.5 * (1.0 - tx * tx) / w,
+            dz_dy: h * sx * 0.5 * (1.0 - ty * ty) / wy,
+        })
+    }
+    fn domain(&self) -> Domain {
+        Domain::Unbounded
+    }
+}
+
+/// Rocky 7 with ±0.2 rad bogie stops on the step: poses from 3 cm behind to 3 cm ahead of the
+/// step's middle, where the left bogie rests on its stop and the rear wheel hangs. Cold (one
+/// set change per settle: the lock and the lift) and warm from the locked configuration 1 cm
+/// behind (the seed's set holds: no change).
+fn bench_limits(c: &mut Criterion) {
+    let mut geometry = RockerBogieGeometry::rocky7();
+    geometry.bogie_limit = JointLimit::symmetric(0.2);
+    let mut settler = Settler::new(
+        RockerBogie::new(geometry).expect("valid geometry"),
+        ContactModel::Disc,
+        SettleOptions::default(),
+    );
+    let poses: Vec<PlanarPose> = (0..N)
+        .map(|i| PlanarPose {
+            x: -0.03 + 0.06 * i as f64 / N as f64,
+            y: 0.0,
+            yaw: 0.0,
+        })
+        .collect();
+    let seeds: Vec<Configuration> = poses
+        .iter()
+        .map(|p| {
+            let behind = PlanarPose {
+                x: p.x - 0.01,
+                ..*p
+            };
+            let s = settler
+                .settle(&LeftStep, behind, None, &[])
+                .expect("settles");
+            assert!(
+                s.joint_at_limit(2) && !s.wheel_in_contact(2),
+                "the bogie is at its stop"
+            );
+            s
+        })
+        .collect();
+    let mut k = 0usize;
+    c.bench_function("suspension/rocky7_disc_cold_bogie_at_limit/step", |b| {
+        b.iter(|| {
+            k = (k + 1) % N;
+            black_box(settler.settle(&LeftStep, black_box(poses[k]), None, &[]))
+        })
+    });
+    c.bench_function("suspension/rocky7_disc_warm_1cm_bogie_at_limit/step", |b| {
+        b.iter(|| {
+            k = (k + 1) % N;
+            black_box(settler.settle(&LeftStep, black_box(poses[k]), Some(&seeds[k]), &[]))
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
     let analytic = oracle_terrain();
     bench_terrain(c, "two_waves", &analytic);
@@ -149,6 +227,7 @@ fn benches(c: &mut Criterion) {
         "bicubic_grid_2cm",
         &GridTerrain::new(grid, Interpolation::Bicubic),
     );
+    bench_limits(c);
 }
 
 criterion_group!(suspension, benches);
