@@ -514,7 +514,8 @@ proptest! {
     }
 
     /// A rigid four-wheeled chassis on random terrains rests on three wheels and hangs the
-    /// fourth, never below the terrain (brute-force rim sampling).
+    /// fourth, never below the terrain (brute-force rim sampling), and a warm start 1 cm on
+    /// finds the same wheels as a cold settle there.
     #[test]
     fn a_rigid_chassis_rests_on_three_wheels_without_penetrating(
         seed in any::<u64>(),
@@ -526,6 +527,9 @@ proptest! {
         let centres = [(0.3, 0.25), (-0.3, 0.25), (0.3, -0.25), (-0.3, -0.25)];
         let chassis = RigidChassis::four_wheeled(0.6, 0.5, 0.0, 0.1).unwrap();
         let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default());
+        // Off both diagonals: with the weight at the centre a rectangle rocks freely about its
+        // high diagonal (both resting positions are right), and warm and cold may differ.
+        settler.set_load_point_m(Vector3::new(0.05, 0.02, 0.0)).unwrap();
         let c = match settler.settle(&terrain, PlanarPose { x, y, yaw }, None, &[]) {
             Ok(c) => c,
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
@@ -540,6 +544,18 @@ proptest! {
             if c.wheel_in_contact(i) {
                 prop_assert!(g < 1e-7, "wheel {} said to touch, clearance {:e}", i, g);
             }
+        }
+        // A warm start 1 cm further on keeps to the same answer as a cold settle there.
+        let ahead = PlanarPose { x: x + 0.01 * yaw.cos(), y: y + 0.01 * yaw.sin(), yaw };
+        let mut cold = settler.clone();
+        let warm = settler.settle(&terrain, ahead, Some(&c), &[]);
+        let fresh = cold.settle(&terrain, ahead, None, &[]);
+        if let (Ok(warm), Ok(fresh)) = (warm, fresh) {
+            let touching = |c: &Configuration| (0..4).map(|i| c.wheel_in_contact(i)).collect::<Vec<_>>();
+            prop_assert_eq!(touching(&warm), touching(&fresh));
+            prop_assert!((warm.z - fresh.z).abs() < 1e-7 && (warm.roll - fresh.roll).abs() < 1e-6);
+        } else {
+            prop_assert!(false, "a settle 1 cm ahead failed");
         }
     }
 }
