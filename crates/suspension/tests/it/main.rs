@@ -4,6 +4,7 @@
 
 mod common;
 mod errors;
+mod hazards;
 mod jacobian;
 mod oracle;
 mod planes;
