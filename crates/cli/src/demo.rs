@@ -42,11 +42,12 @@ pub fn run_demo(name: DemoName, out_dir: &Path) -> Result<(PlanRun, Vec<PathBuf>
     let mut written = vec![scenario_path];
     if let Some(miss) = &run.solution.flat_miss {
         let p = out_dir.join("trajectory-2d.csv");
-        table::write_csv_file(&miss.trajectory, &p)?;
+        table::write_csv_file(&miss.trajectory, None, &p)?;
         written.push(p);
     }
     let p = out_dir.join("trajectory-3d.csv");
-    table::write_csv_file(&run.solution.trajectory, &p)?;
+    let hazards = run.hazards().and_then(Result::ok);
+    table::write_csv_file(&run.solution.trajectory, hazards.as_ref(), &p)?;
     written.push(p);
     let p = out_dir.join("report.json");
     let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::output(&p, e))?;
@@ -55,7 +56,8 @@ pub fn run_demo(name: DemoName, out_dir: &Path) -> Result<(PlanRun, Vec<PathBuf>
         .map_err(|e| CliError::output(&p, e))?;
     pending.commit()?;
     written.push(p);
-    let figure = run.figure();
+    let mut figure = run.figure();
+    figure.hazards = hazards.as_ref();
     for name in ["crater.svg", "crater.png"] {
         let p = out_dir.join(name);
         plot::draw(&figure, &p)?;

@@ -8,14 +8,16 @@ use std::time::{Duration, Instant};
 use roughtraj::forward::{
     Controls, IdentityActuation, SimOptions, Simulator, TerrainMode, Trajectory,
 };
+use roughtraj::hazards::{self, HazardMeasure, MeasureSummary, Violation};
 use roughtraj::inverse::{
     Component, Constraints, InverseError, IterationSummary, Solution, Stage, TerminalError,
     Tolerances,
 };
+use roughtraj::suspension::hazard::{HazardError, HazardLimits, HazardOptions};
 use roughtraj::suspension::{PlanarPose, SettleError};
 use roughtraj::terrain::io::limits::read_to_string_bounded;
 use roughtraj::terrain::{Domain, Plane, ReadLimits, Terrain, TerrainBuildError, TerrainSpec};
-use roughtraj::{PlanError, Scenario, Vehicle};
+use roughtraj::{HazardReport, PlanError, Scenario, Vehicle};
 
 use crate::CliError;
 use crate::cli::PlanArgs;
@@ -80,6 +82,26 @@ impl PlanRun {
         .ok()
     }
 
+    /// The hazards along the solution's trajectory against the vehicle's limits (None when no
+    /// sample has a settled configuration: a flat-ground trajectory).
+    pub fn hazards(&self) -> Option<Result<HazardReport, HazardError>> {
+        let trajectory = &self.solution.trajectory;
+        trajectory
+            .samples
+            .iter()
+            .any(|s| s.configuration.is_some())
+            .then(|| {
+                hazards::evaluate_trajectory(
+                    self.vehicle.suspension.as_ref(),
+                    self.terrain.as_ref(),
+                    &self.vehicle.body,
+                    &self.vehicle.limits,
+                    trajectory,
+                    &HazardOptions::default(),
+                )
+            })
+    }
+
     /// The report of this run.
     pub fn report(&self) -> PlanReport {
         PlanReport::new(self)
@@ -109,6 +131,7 @@ impl PlanRun {
                 .tolerances
                 .x_m
                 .min(self.scenario.solver.tolerances.y_m),
+            hazards: None,
         }
     }
 }
@@ -161,6 +184,8 @@ pub fn solve_with(
                 format!("solver.{field}: {reason}")
             }
             PlanError::Inverse(e) => e.to_string(),
+            PlanError::Hazards(e) => e.to_string(),
+            PlanError::HazardLimit(e) => e.to_string(),
         })
     })?;
     let start = scenario.start;
@@ -246,7 +271,7 @@ pub fn solve_with(
         };
         failure = failure.map(|f| f + &note);
     }
-    Ok(PlanRun {
+    let mut run = PlanRun {
         source: source.to_path_buf(),
         terrain: planner.terrain().clone(),
         vehicle: planner.vehicle().clone(),
@@ -254,7 +279,32 @@ pub fn solve_with(
         solution,
         failure,
         elapsed,
-    })
+    };
+    apply_reject_hazards(&mut run);
+    Ok(run)
+}
+
+/// `[solver] reject_hazards`: a converged run whose trajectory violates the vehicle's hazard
+/// limits becomes a failed one (exit code 3, outputs still written) whose message is the typed
+/// [`roughtraj::HazardRejection`]'s (the offending sample, measure, value and limit); so does
+/// one whose hazards cannot be evaluated.
+pub fn apply_reject_hazards(run: &mut PlanRun) {
+    if !run.scenario.solver.reject_hazards || run.failure.is_some() {
+        return;
+    }
+    run.failure = match run.hazards() {
+        None => None,
+        Some(Err(e)) => Some(format!(
+            "the hazards of the plan cannot be evaluated ({e}), and `reject_hazards` refuses a plan it cannot check"
+        )),
+        Some(Ok(report)) => match report.first_violation() {
+            None => None,
+            Some(_) => match hazards::reject_violations(run.solution.clone(), report) {
+                Err(rejection) => Some(rejection.to_string()),
+                Ok(_) => None,
+            },
+        },
+    };
 }
 
 /// The terrain error's message, prefixed with the line of the offending value when the scenario
@@ -433,6 +483,43 @@ pub struct PlanReport {
     pub parameters: BTreeMap<String, f64>,
     /// Wall-clock time of the solve, ms.
     pub solve_time_ms: f64,
+    /// The hazards along the trajectory: worst values, limits, violations (None for a
+    /// flat-ground trajectory or when they could not be evaluated, see `hazards_error`).
+    pub hazards: Option<HazardsReport>,
+    /// Why the hazards could not be evaluated, if they could not.
+    pub hazards_error: Option<String>,
+}
+
+/// The `hazards` object of the report.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct HazardsReport {
+    /// The worst value of each measure and where (`roll`, `pitch` as magnitudes, rad;
+    /// `stability_margin`, rad; `clearance`, m; `joint_margin`, rad; `lifted_wheels`).
+    pub worst: BTreeMap<&'static str, MeasureSummary>,
+    /// The vehicle's limits (null: not limited).
+    pub limits: HazardLimits,
+    /// The limits violated, each with its first and worst sample.
+    pub violations: Vec<Violation>,
+    /// Whether `[solver] reject_hazards` refuses a violating plan.
+    pub reject_hazards: bool,
+    /// A wheel is lifted when its rim clears the terrain by more than this, m.
+    pub lift_tolerance_m: f64,
+}
+
+impl HazardsReport {
+    fn new(report: &HazardReport, reject_hazards: bool) -> Self {
+        Self {
+            worst: report
+                .worst
+                .iter()
+                .map(|m| (m.measure.name(), *m))
+                .collect(),
+            limits: report.limits,
+            violations: report.violations.clone(),
+            reject_hazards,
+            lift_tolerance_m: HazardOptions::default().lift_tolerance_m,
+        }
+    }
 }
 
 impl PlanReport {
@@ -449,6 +536,11 @@ impl PlanReport {
             .collect();
         parameters.insert("v0".to_string(), controls.v0());
         parameters.insert("omega0".to_string(), controls.omega0());
+        let (hazards, hazards_error) = match run.hazards() {
+            None => (None, None),
+            Some(Ok(h)) => (Some(HazardsReport::new(&h, o.reject_hazards)), None),
+            Some(Err(e)) => (None, Some(e.to_string())),
+        };
         Self {
             scenario: run.source.display().to_string(),
             converged: run.converged(),
@@ -473,6 +565,8 @@ impl PlanReport {
             goal: run.goal_pose().into(),
             parameters,
             solve_time_ms: run.elapsed.as_secs_f64() * 1e3,
+            hazards,
+            hazards_error,
         }
     }
 
@@ -545,6 +639,12 @@ impl PlanReport {
             }
             (None, None) => {}
         }
+        if let Some(h) = &self.hazards {
+            h.summary_lines(&mut out);
+        }
+        if let Some(e) = &self.hazards_error {
+            let _ = writeln!(out, "hazards       cannot be evaluated: {e}");
+        }
         let params: Vec<String> = self
             .parameters
             .iter()
@@ -553,6 +653,33 @@ impl PlanReport {
             .collect();
         let _ = writeln!(out, "controls      {}", params.join(", "));
         out
+    }
+}
+
+impl HazardsReport {
+    /// The summary's hazard lines: the worst of each measure on one line, then one line per
+    /// violated limit.
+    fn summary_lines(&self, out: &mut String) {
+        use std::fmt::Write as _;
+        let worst = |m: HazardMeasure| {
+            self.worst
+                .get(m.name())
+                .and_then(|s| s.worst)
+                .map_or(f64::NAN, |p| p.value)
+        };
+        let _ = writeln!(
+            out,
+            "hazards       |roll| <= {:.3} rad, |pitch| <= {:.3} rad, stability margin >= {:.3} rad, clearance >= {:.3} m, joint margin >= {:.3} rad, at most {} wheel(s) lifted",
+            worst(HazardMeasure::Roll),
+            worst(HazardMeasure::Pitch),
+            worst(HazardMeasure::StabilityMargin),
+            worst(HazardMeasure::Clearance),
+            worst(HazardMeasure::JointMargin),
+            worst(HazardMeasure::LiftedWheels),
+        );
+        for v in &self.violations {
+            let _ = writeln!(out, "VIOLATION     {v}");
+        }
     }
 }
 
@@ -590,16 +717,24 @@ pub fn prepare_trajectory(
     report: &PlanReport,
     path: &Path,
 ) -> Result<PendingFile, CliError> {
+    prepare_trajectory_with(trajectory, None, report, path)
+}
+
+/// [`prepare_trajectory`] with the hazard columns ([`table::hazard_columns`]) at the end of each
+/// sample when `hazards` is given.
+pub fn prepare_trajectory_with(
+    trajectory: &Trajectory,
+    hazards: Option<&HazardReport>,
+    report: &PlanReport,
+    path: &Path,
+) -> Result<PendingFile, CliError> {
     match extension(path).as_deref() {
-        Some("csv") => table::prepare_csv_file(trajectory, path),
+        Some("csv") => table::prepare_csv_file(trajectory, hazards, path),
         Some("json") => {
             let doc = TrajectoryJson {
                 report,
-                columns: table::trajectory_columns(
-                    &trajectory.joint_names,
-                    &trajectory.wheel_names,
-                ),
-                samples: JsonSamples(trajectory),
+                columns: table::columns(trajectory, hazards.is_some()),
+                samples: JsonSamples(trajectory, hazards),
             };
             let mut pending = PendingFile::create(path)?;
             let mut w = std::io::BufWriter::new(pending.file());
@@ -674,12 +809,20 @@ pub fn run(args: &PlanArgs, limits: &ReadLimits) -> Result<(), CliError> {
     }
     let run = solve_with(scenario, &args.scenario, base, limits)?;
     let report = run.report();
+    let hazards = run.hazards().and_then(Result::ok);
     let mut pending = Vec::new();
     if let Some(out) = &args.out {
-        pending.push(prepare_trajectory(&run.solution.trajectory, &report, out)?);
+        pending.push(prepare_trajectory_with(
+            &run.solution.trajectory,
+            hazards.as_ref(),
+            &report,
+            out,
+        )?);
     }
     if let Some(p) = &args.plot {
-        pending.push(plot::prepare(&run.figure(), p)?);
+        let mut figure = run.figure();
+        figure.hazards = hazards.as_ref();
+        pending.push(plot::prepare(&figure, p)?);
     }
     output::commit_all(pending)?;
     if args.json {
@@ -698,5 +841,128 @@ pub fn run(args: &PlanArgs, limits: &ReadLimits) -> Result<(), CliError> {
             path: args.scenario.clone(),
             message: message.clone(),
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+    use super::*;
+
+    /// The crater demo solved, then given `limits` and `reject_hazards` as the vehicle file and
+    /// the scenario would (the `[limits]` table is the vehicle file's).
+    fn crater_run(limits: HazardLimits, reject: bool) -> PlanRun {
+        let mut run = solve(
+            Scenario::crater_demo(),
+            Path::new("crater.toml"),
+            Path::new("."),
+        )
+        .unwrap();
+        assert!(run.failure.is_none());
+        run.vehicle.limits = limits;
+        run.scenario.solver.reject_hazards = reject;
+        apply_reject_hazards(&mut run);
+        run
+    }
+
+    fn svg(run: &PlanRun, hazards: Option<&HazardReport>) -> String {
+        let mut figure = run.figure();
+        figure.hazards = hazards;
+        let path = std::env::temp_dir().join(format!(
+            "roughtraj-plan-hazards-{}-{}.svg",
+            std::process::id(),
+            hazards.map_or(0, |h| h.violations.len())
+        ));
+        plot::draw(&figure, &path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        text
+    }
+
+    #[test]
+    fn reject_hazards_refuses_a_crater_plan_with_a_tight_pitch_limit() {
+        let limits = HazardLimits {
+            max_pitch_rad: Some(0.2),
+            ..HazardLimits::default()
+        };
+        let run = crater_run(limits, true);
+        let message = run.failure.clone().expect("the plan is refused");
+        // The first sample beyond the limit, from the trajectory itself.
+        let samples = &run.solution.trajectory.samples;
+        let first = samples.iter().position(|s| s.pitch.abs() > 0.2).unwrap();
+        assert!(
+            message.contains(&format!("at sample {first} "))
+                && message.contains("pitch")
+                && message.contains("max allowed 0.2000 rad"),
+            "{message}"
+        );
+        let report = run.report();
+        assert!(!report.converged);
+        let h = report.hazards.as_ref().unwrap();
+        assert_eq!(h.violations.len(), 1);
+        assert!(h.reject_hazards);
+        let summary = report.summary();
+        assert_eq!(summary.matches("VIOLATION").count(), 1, "{summary}");
+        let json = serde_json::to_value(&report).unwrap();
+        assert_eq!(json["hazards"]["violations"][0]["measure"], "pitch");
+        assert_eq!(
+            json["hazards"]["violations"][0]["first"]["sample"],
+            first as u64
+        );
+        assert_eq!(json["hazards"]["limits"]["max_pitch_rad"], 0.2);
+        // The CSV flags exactly the samples beyond the limit (bit 2: pitch).
+        let hazards = run.hazards().unwrap().unwrap();
+        let mut csv = Vec::new();
+        table::write_csv(&run.solution.trajectory, Some(&hazards), &mut csv).unwrap();
+        let text = String::from_utf8(csv).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let flags = header.iter().position(|c| *c == "hazard_flags").unwrap();
+        for (line, s) in lines.zip(samples) {
+            let flag: f64 = line.split(',').nth(flags).unwrap().parse().unwrap();
+            assert_eq!(flag, if s.pitch.abs() > 0.2 { 2.0 } else { 0.0 });
+        }
+        // The plot shades the violating samples; without violations it does not.
+        let crimson = |t: &str| t.contains("#DC143C") || t.contains("rgb(220,20,60)");
+        assert!(crimson(&svg(&run, Some(&hazards))));
+        let clean = crater_run(HazardLimits::default(), true);
+        let none = clean.hazards().unwrap().unwrap();
+        assert!(!crimson(&svg(&clean, Some(&none))));
+    }
+
+    #[test]
+    fn without_reject_hazards_a_violation_is_reported_not_refused() {
+        let limits = HazardLimits {
+            max_pitch_rad: Some(0.2),
+            min_clearance_m: Some(1.0), // every sample: the chassis is never 1 m up
+            ..HazardLimits::default()
+        };
+        let run = crater_run(limits, false);
+        assert!(run.failure.is_none());
+        let report = run.report();
+        assert!(report.converged);
+        let h = report.hazards.unwrap();
+        assert_eq!(h.violations.len(), 2);
+        let clearance = h
+            .violations
+            .iter()
+            .find(|v| v.measure == HazardMeasure::Clearance)
+            .unwrap();
+        assert_eq!(clearance.samples, run.solution.trajectory.samples.len());
+        assert_eq!(clearance.first.sample, 0);
+    }
+
+    #[test]
+    fn reject_hazards_without_limits_changes_nothing() {
+        let plain = solve(
+            Scenario::crater_demo(),
+            Path::new("crater.toml"),
+            Path::new("."),
+        )
+        .unwrap();
+        let run = crater_run(HazardLimits::default(), true);
+        assert!(run.failure.is_none());
+        assert_eq!(run.solution.trajectory, plain.solution.trajectory);
     }
 }

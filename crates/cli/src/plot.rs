@@ -5,6 +5,7 @@ use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use roughtraj::HazardReport;
 use roughtraj::forward::Trajectory;
 use roughtraj::inverse::IterationSummary;
 use roughtraj::suspension::PlanarPose;
@@ -44,6 +45,9 @@ pub struct Figure<'a> {
     pub history: &'a [IterationSummary],
     /// Position tolerance, m (drawn on the convergence plot).
     pub position_tolerance_m: f64,
+    /// The hazards along the 3D solution: samples violating a limit are shaded (top view and
+    /// attitude panel). None draws no shading.
+    pub hazards: Option<&'a HazardReport>,
 }
 
 /// Err unless `path` ends in `.svg` or `.png`.
@@ -107,6 +111,38 @@ const PREDICTED_2D: RGBColor = RGBColor(70, 70, 70);
 const PITCH: RGBColor = RGBColor(230, 120, 0);
 const START: RGBColor = RGBColor(0, 140, 60);
 const GOAL: RGBColor = RGBColor(0, 0, 0);
+const HAZARD: RGBColor = RGBColor(220, 20, 60);
+
+/// Indices of the 3D solution's samples that violate a hazard limit.
+fn violating_samples(f: &Figure<'_>) -> Vec<usize> {
+    match f.hazards {
+        Some(h) => (0..f.solution.samples.len())
+            .filter(|&i| h.flags(i) != 0)
+            .collect(),
+        None => Vec::new(),
+    }
+}
+
+/// Arc-length intervals (m) covered by violating samples: each sample covers from midway to
+/// its predecessor to midway to its successor; adjacent intervals are merged.
+fn violating_spans(f: &Figure<'_>) -> Vec<(f64, f64)> {
+    let s = &f.solution.samples;
+    let at = |i: usize| s.get(i).map(|s| s.arc_length);
+    let mut spans: Vec<(f64, f64)> = Vec::new();
+    for i in violating_samples(f) {
+        let Some(here) = at(i) else { continue };
+        let lo = i
+            .checked_sub(1)
+            .and_then(at)
+            .map_or(here, |p| 0.5 * (p + here));
+        let hi = at(i + 1).map_or(here, |n| 0.5 * (n + here));
+        match spans.last_mut() {
+            Some(last) if lo <= last.1 => last.1 = hi,
+            _ => spans.push((lo, hi)),
+        }
+    }
+    spans
+}
 
 fn draw_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &Figure<'_>) -> DrawResult<DB> {
     root.fill(&WHITE)?;
@@ -411,6 +447,18 @@ fn top_view<DB: DrawingBackend>(
         ))?
         .label(label_3d)
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], SOLUTION_3D.stroke_width(3)));
+    let violating = violating_samples(f);
+    if !violating.is_empty() {
+        chart
+            .draw_series(violating.iter().filter_map(|&i| {
+                f.solution
+                    .samples
+                    .get(i)
+                    .map(|s| Circle::new((s.x, s.y), 7, HAZARD.mix(0.55).filled()))
+            }))?
+            .label("samples violating a hazard limit")
+            .legend(|(x, y)| Circle::new((x + 12, y), 6, HAZARD.mix(0.55).filled()));
+    }
     if let Some(t) = &f.flat_prediction {
         chart
             .draw_series(DashedLineSeries::new(
@@ -619,6 +667,17 @@ fn attitude<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, f: &Figure<'_>) -
         .axis_desc_style((FONT, 16))
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
+    let spans = violating_spans(f);
+    if !spans.is_empty() {
+        chart
+            .draw_series(spans.iter().map(|&(lo, hi)| {
+                Rectangle::new([(lo, ys.0), (hi, ys.1)], HAZARD.mix(0.18).filled())
+            }))?
+            .label("hazard limit violated")
+            .legend(|(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 24, y + 5)], HAZARD.mix(0.3).filled())
+            });
+    }
     let roll = |t: &Trajectory| {
         t.samples
             .iter()

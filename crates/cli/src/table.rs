@@ -3,6 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use roughtraj::HazardReport;
 use roughtraj::forward::{Trajectory, VehicleState};
 use serde::ser::{SerializeMap, SerializeSeq};
 
@@ -44,6 +45,47 @@ pub fn contact_columns(wheel_names: &[&str]) -> Vec<String> {
         .collect()
 }
 
+/// The hazard columns a planned trajectory's table ends with (after [`trajectory_columns`]):
+/// `stability_margin` (rad), `clearance` (m), `joint_margin` (rad), `lifted_wheels` (count),
+/// `hazard_flags` (the violated limits' bits: roll 1, pitch 2, stability margin 4, clearance 8,
+/// joint margin 16), then `<wheel>_gap` (m) for each wheel. See docs/hazards.md.
+pub fn hazard_columns(wheel_names: &[&str]) -> Vec<String> {
+    let mut columns: Vec<String> = HAZARD_COLUMNS.iter().map(|c| (*c).to_string()).collect();
+    columns.extend(
+        wheel_names
+            .iter()
+            .map(|w| format!("{}_gap", w.to_ascii_lowercase())),
+    );
+    columns
+}
+
+/// The fixed part of [`hazard_columns`].
+pub const HAZARD_COLUMNS: [&str; 5] = [
+    "stability_margin",
+    "clearance",
+    "joint_margin",
+    "lifted_wheels",
+    "hazard_flags",
+];
+
+/// Appends sample `index`'s hazard values in [`hazard_columns`] order (NaN for a sample without
+/// measures; ±∞ where a measure has nothing to measure, e.g. no collision box).
+pub fn push_hazards(report: &HazardReport, index: usize, wheels: usize, out: &mut Vec<f64>) {
+    match report.samples.get(index) {
+        Some(Some(h)) => {
+            out.extend_from_slice(&[
+                h.stability.angle_rad,
+                h.clearance_m,
+                h.joint_margin_rad,
+                h.lifted_count() as f64,
+                f64::from(report.flags(index)),
+            ]);
+            out.extend((0..wheels).map(|k| h.wheel_gaps_m().get(k).copied().unwrap_or(f64::NAN)));
+        }
+        _ => out.extend(std::iter::repeat_n(f64::NAN, HAZARD_COLUMNS.len() + wheels)),
+    }
+}
+
 /// Appends one sample's values in [`trajectory_columns`] order; joints and contacts are NaN when
 /// the sample has no settled configuration (flat-ground samples).
 pub fn push_sample(s: &VehicleState, joints: usize, wheels: usize, out: &mut Vec<f64>) {
@@ -74,19 +116,24 @@ pub fn push_sample(s: &VehicleState, joints: usize, wheels: usize, out: &mut Vec
     }
 }
 
-/// Writes `trajectory` as CSV (header + one row per sample) to `writer`.
-pub fn write_csv<W: Write>(trajectory: &Trajectory, writer: W) -> Result<(), csv::Error> {
+/// Writes `trajectory` as CSV (header + one row per sample) to `writer`, with the
+/// [`hazard_columns`] at the end when `hazards` is given.
+pub fn write_csv<W: Write>(
+    trajectory: &Trajectory,
+    hazards: Option<&HazardReport>,
+    writer: W,
+) -> Result<(), csv::Error> {
     let mut w = csv::Writer::from_writer(writer);
     let (nj, nw) = (trajectory.joint_names.len(), trajectory.wheel_names.len());
-    w.write_record(trajectory_columns(
-        &trajectory.joint_names,
-        &trajectory.wheel_names,
-    ))?;
-    let mut row = Vec::with_capacity(STATE_COLUMNS.len() + nj + 3 * nw);
+    w.write_record(columns(trajectory, hazards.is_some()))?;
+    let mut row = Vec::with_capacity(STATE_COLUMNS.len() + nj + 4 * nw + HAZARD_COLUMNS.len());
     let mut text = Vec::with_capacity(row.capacity());
-    for s in &trajectory.samples {
+    for (i, s) in trajectory.samples.iter().enumerate() {
         row.clear();
         push_sample(s, nj, nw, &mut row);
+        if let Some(h) = hazards {
+            push_hazards(h, i, nw, &mut row);
+        }
         text.clear();
         text.extend(row.iter().map(|v| v.to_string()));
         w.write_record(&text)?;
@@ -95,33 +142,54 @@ pub fn write_csv<W: Write>(trajectory: &Trajectory, writer: W) -> Result<(), csv
     Ok(())
 }
 
+/// The columns of `trajectory`'s table, with the hazard columns when `hazards`.
+pub fn columns(trajectory: &Trajectory, hazards: bool) -> Vec<String> {
+    let mut c = trajectory_columns(&trajectory.joint_names, &trajectory.wheel_names);
+    if hazards {
+        c.extend(hazard_columns(&trajectory.wheel_names));
+    }
+    c
+}
+
 /// Writes `trajectory` as a CSV file (atomically: see [`PendingFile`]).
-pub fn write_csv_file(trajectory: &Trajectory, path: &Path) -> Result<(), CliError> {
-    prepare_csv_file(trajectory, path)?.commit()
+pub fn write_csv_file(
+    trajectory: &Trajectory,
+    hazards: Option<&HazardReport>,
+    path: &Path,
+) -> Result<(), CliError> {
+    prepare_csv_file(trajectory, hazards, path)?.commit()
 }
 
 /// Writes `trajectory` as CSV into a temporary file for `path`, to be committed by the caller.
-pub fn prepare_csv_file(trajectory: &Trajectory, path: &Path) -> Result<PendingFile, CliError> {
+pub fn prepare_csv_file(
+    trajectory: &Trajectory,
+    hazards: Option<&HazardReport>,
+    path: &Path,
+) -> Result<PendingFile, CliError> {
     let mut pending = PendingFile::create(path)?;
-    write_csv(trajectory, std::io::BufWriter::new(pending.file()))
+    write_csv(trajectory, hazards, std::io::BufWriter::new(pending.file()))
         .map_err(|e| CliError::output(path, e))?;
     Ok(pending)
 }
 
 /// The samples of a trajectory as a JSON array of objects keyed by the CSV's column names, in
-/// column order (NaN, for samples without a configuration, becomes `null`).
-pub struct JsonSamples<'a>(pub &'a Trajectory);
+/// column order, with the hazard columns when the report is given (NaN, for samples without a
+/// configuration, and ±∞ become `null`).
+pub struct JsonSamples<'a>(pub &'a Trajectory, pub Option<&'a HazardReport>);
 
 impl serde::Serialize for JsonSamples<'_> {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         let t = self.0;
         let (nj, nw) = (t.joint_names.len(), t.wheel_names.len());
-        let columns = trajectory_columns(&t.joint_names, &t.wheel_names);
+        let columns = columns(t, self.1.is_some());
         let mut seq = serializer.serialize_seq(Some(t.samples.len()))?;
         let mut row = Vec::with_capacity(columns.len());
-        for s in &t.samples {
+        for (i, s) in t.samples.iter().enumerate() {
             row.clear();
             push_sample(s, nj, nw, &mut row);
+            if let Some(h) = self.1 {
+                push_hazards(h, i, nw, &mut row);
+            }
             seq.serialize_element(&JsonRow {
                 columns: &columns,
                 values: &row,

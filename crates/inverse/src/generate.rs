@@ -93,6 +93,10 @@ pub struct GeneratorOptions {
     /// Make an integration-error estimate above the tolerances an error
     /// ([`InverseError::IntegrationError`]) instead of a flag on the solution.
     pub reject_integration_error: bool,
+    /// Make a plan that violates the vehicle's hazard limits an error. Not read by the
+    /// generator: the facade (`roughtraj::Planner::plan_checked`) evaluates the hazards of the
+    /// solved trajectory and applies it.
+    pub reject_hazards: bool,
     /// The model of the flat (2D) solve: the flat simulator, or the closed-form flat model
     /// (continuous time, analytic Jacobian; see [`crate::planar`]).
     pub flat_model: FlatModel,
@@ -129,6 +133,7 @@ impl Default for GeneratorOptions {
             jacobian: JacobianStrategy::default(),
             check_integration: true,
             reject_integration_error: false,
+            reject_hazards: false,
             flat_model: FlatModel::default(),
         }
     }

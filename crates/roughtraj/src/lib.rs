@@ -12,7 +12,10 @@
 //! - [`Vehicle`]: suspension + contact model + actuation + simulation settings, with the
 //!   [`Vehicle::rocky7`] preset (JPL's Rocky 7 rocker-bogie rover);
 //! - [`Planner`]: terrain + vehicle + settings, with a one-call [`Planner::plan`];
-//! - [`Scenario`]: the serde description of a planning problem (TOML or JSON files).
+//! - [`Scenario`]: the serde description of a planning problem (TOML or JSON files);
+//! - [`hazards`]: roll, pitch, tip-over stability margin, belly clearance, joint margins and
+//!   lifted wheels along a trajectory, checked against the vehicle's limits
+//!   ([`Planner::plan_checked`], `[solver] reject_hazards`).
 //!
 //! | crate | what it does |
 //! |---|---|
@@ -41,16 +44,20 @@
 //! );
 //! ```
 
+pub mod hazards;
 mod scenario;
 mod vehicle;
 
 use std::sync::Arc;
 
 use roughtraj_actuator::{Actuation, ActuatorError};
+use roughtraj_forward::Trajectory;
 use roughtraj_inverse::{Generator, GeneratorOptions, Goal, InverseError, Solution};
+use roughtraj_suspension::hazard::{HazardError, HazardOptions};
 use roughtraj_suspension::{Configuration, PlanarPose, SettleError, Settler};
 use roughtraj_terrain::{Terrain, TerrainBuildError};
 
+pub use hazards::{HazardRejection, HazardReport};
 pub use scenario::{
     InvalidField, Preset, Scenario, ScenarioError, Start, VehicleSpec, line_column, toml_field_line,
 };
@@ -75,6 +82,23 @@ pub enum PlanError {
     /// The generator failed (including non-convergence, with the best iterate).
     #[error(transparent)]
     Inverse(#[from] InverseError),
+    /// The hazards of the solved trajectory could not be evaluated.
+    #[error("hazards of the planned trajectory: {0}")]
+    Hazards(#[source] HazardError),
+    /// The plan violates the vehicle's hazard limits and `[solver] reject_hazards` is set: the
+    /// offending sample, measure, value and limit, with the solution.
+    #[error(transparent)]
+    HazardLimit(#[from] Box<HazardRejection>),
+}
+
+/// A plan with the hazards along its trajectory ([`Planner::plan_checked`]).
+#[derive(Debug, Clone)]
+pub struct CheckedPlan {
+    /// The converged solution.
+    pub solution: Solution,
+    /// The hazards of its trajectory, with any violations of the vehicle's limits (allowed
+    /// when `reject_hazards` is off).
+    pub hazards: HazardReport,
 }
 
 /// Terrain + vehicle + generator settings: plans trajectories with one call.
@@ -84,6 +108,7 @@ pub struct Planner {
     vehicle: Vehicle,
     generator: Generator<SharedSuspension, Actuation>,
     settler: Settler<SharedSuspension>,
+    hazard_options: HazardOptions,
 }
 
 impl Planner {
@@ -105,14 +130,73 @@ impl Planner {
             vehicle,
             generator,
             settler,
+            hazard_options: HazardOptions::default(),
         })
     }
 
     /// Plans from `start` to `goal` (relative to the start). On non-convergence the error
-    /// carries the best iterate ([`InverseError::NotConverged`]).
+    /// carries the best iterate ([`InverseError::NotConverged`]). Hazards are not evaluated
+    /// here, and `reject_hazards` is not applied: use [`plan_checked`](Self::plan_checked).
     pub fn plan(&mut self, start: &Start, goal: &Goal) -> Result<Solution, InverseError> {
         self.generator
             .generate(self.terrain.as_ref(), &start.state(), goal)
+    }
+
+    /// Plans like [`plan`](Self::plan), then evaluates the hazards along the trajectory
+    /// against the vehicle's [`limits`](Vehicle::limits). With `[solver] reject_hazards`
+    /// (`GeneratorOptions::reject_hazards`) a violation is an error,
+    /// [`PlanError::HazardLimit`], naming the first violating sample, the measure, its value
+    /// and the limit (the solution attached); without it the violations are in
+    /// [`CheckedPlan::hazards`].
+    ///
+    /// # Errors
+    /// [`PlanError::Inverse`] as [`plan`](Self::plan); [`PlanError::Hazards`] when the hazards
+    /// cannot be evaluated; [`PlanError::HazardLimit`] as above.
+    pub fn plan_checked(&mut self, start: &Start, goal: &Goal) -> Result<CheckedPlan, PlanError> {
+        let solution = self.plan(start, goal)?;
+        let report = self
+            .hazards(&solution.trajectory)
+            .map_err(PlanError::Hazards)?;
+        if self.generator.options().reject_hazards {
+            let (solution, hazards) = hazards::reject_violations(solution, report)?;
+            Ok(CheckedPlan { solution, hazards })
+        } else {
+            Ok(CheckedPlan {
+                solution,
+                hazards: report,
+            })
+        }
+    }
+
+    /// The hazards along `trajectory` (simulated with this planner's vehicle and terrain),
+    /// against the vehicle's limits.
+    ///
+    /// # Errors
+    /// [`HazardError`] when a sample's measures cannot be computed.
+    pub fn hazards(&self, trajectory: &Trajectory) -> Result<HazardReport, HazardError> {
+        hazards::evaluate_trajectory(
+            self.vehicle.suspension.as_ref(),
+            self.terrain.as_ref(),
+            &self.vehicle.body,
+            &self.vehicle.limits,
+            trajectory,
+            &self.hazard_options,
+        )
+    }
+
+    /// The hazard evaluation's settings (lift tolerance, underside grid).
+    pub fn hazard_options(&self) -> &HazardOptions {
+        &self.hazard_options
+    }
+
+    /// Replaces the hazard evaluation's settings.
+    ///
+    /// # Errors
+    /// [`HazardError::InvalidOptions`] for an invalid setting (the old ones are kept).
+    pub fn set_hazard_options(&mut self, options: HazardOptions) -> Result<(), HazardError> {
+        options.validate()?;
+        self.hazard_options = options;
+        Ok(())
     }
 
     /// Settles the vehicle's suspension at one pose (cold start).

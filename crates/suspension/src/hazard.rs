@@ -239,8 +239,8 @@ pub enum HazardError {
         /// What it must be.
         reason: &'static str,
     },
-    /// The body geometry is invalid.
-    #[error("body: {0}")]
+    /// The body geometry or the limits are invalid (the message names the field).
+    #[error("{0}")]
     Body(#[from] GeometryError),
 }
 

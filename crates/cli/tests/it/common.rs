@@ -118,6 +118,17 @@ pub fn check_trajectory(csv: &Path, scenario_path: &Path) {
             expected.push(format!("{w}_{c}"));
         }
     }
+    // The hazard columns come after the existing ones.
+    for c in [
+        "stability_margin",
+        "clearance",
+        "joint_margin",
+        "lifted_wheels",
+        "hazard_flags",
+    ] {
+        expected.push(c.to_string());
+    }
+    expected.extend(WHEELS.iter().map(|w| format!("{w}_gap")));
     assert_eq!(table.header, expected);
     assert!(table.rows.len() > 10);
     let (scenario, terrain) = scenario_terrain(scenario_path);

@@ -60,7 +60,63 @@ fn json_trajectory_holds_samples_report_and_parameters() {
     // t_f of the parameters is the time of the last sample.
     assert!((last["t"].as_f64().unwrap() - params["t_f"].as_f64().unwrap()).abs() < 1e-9);
     assert!(last["rr_z"].is_f64() && last["bogie_right"].is_f64());
-    assert_eq!(doc["columns"].as_array().unwrap().len(), 11 + 4 + 18);
+    // The existing columns, then 5 hazard columns and a gap per wheel.
+    assert_eq!(
+        doc["columns"].as_array().unwrap().len(),
+        11 + 4 + 18 + 5 + 6
+    );
+    assert!(last["stability_margin"].is_f64() && last["rr_gap"].is_f64());
+    assert_eq!(last["hazard_flags"], 0.0);
+    assert!(
+        doc["report"]["hazards"]["violations"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+}
+
+#[test]
+fn hazard_columns_agree_with_the_trajectory_and_the_report() {
+    let dir = tmpdir("plan-crater-hazards");
+    let csv = dir.join("traj.csv");
+    let scenario = workspace().join("examples/crater.toml");
+    let (code, stdout, stderr) = outcome(&run(&[
+        "plan",
+        scenario.to_str().unwrap(),
+        "--out",
+        csv.to_str().unwrap(),
+    ]));
+    assert_eq!(code, 0, "{stderr}");
+    let table = crate::common::Table::read(&csv);
+    let (_, terrain) = crate::common::scenario_terrain(&workspace().join("examples/crater.toml"));
+    // Gaps: each wheel's contact point above the terrain, from the file's own numbers.
+    let mut largest_pitch: f64 = 0.0;
+    for r in 0..table.rows.len() {
+        for w in crate::common::WHEELS {
+            let (x, y, z) = (
+                table.num(r, &format!("{w}_x")),
+                table.num(r, &format!("{w}_y")),
+                table.num(r, &format!("{w}_z")),
+            );
+            let gap = z - terrain.height(x, y).unwrap();
+            assert!((table.num(r, &format!("{w}_gap")) - gap).abs() < 1e-12);
+        }
+        assert_eq!(table.num(r, "lifted_wheels"), 0.0);
+        assert_eq!(table.num(r, "hazard_flags"), 0.0);
+        // Rocky 7's chassis underside is 0.175 m above flat ground; the crater's curvature
+        // under it (up on the floor, down near the lip) changes that by a few centimetres.
+        let clearance = table.num(r, "clearance");
+        assert!(clearance > 0.12 && clearance < 0.23, "row {r}: {clearance}");
+        let margin = table.num(r, "stability_margin");
+        assert!(margin > 0.3 && margin < 1.2, "row {r}: {margin}");
+        largest_pitch = largest_pitch.max(table.num(r, "pitch").abs());
+    }
+    // The summary's hazards line quotes the largest |pitch| of the file.
+    assert!(
+        stdout.contains(&format!("|pitch| <= {largest_pitch:.3} rad")),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("VIOLATION"), "{stdout}");
 }
 
 #[test]
