@@ -5,6 +5,36 @@
 //! The per-sample measures are [`roughtraj_suspension::hazard::evaluate`]'s (docs/hazards.md
 //! states the formulas); this module walks a [`Trajectory`] and summarises them.
 //! [`Planner::plan_checked`](crate::Planner::plan_checked) applies `[solver] reject_hazards`.
+//!
+//! # Example
+//! ```
+//! use std::path::Path;
+//! use roughtraj::hazards::HazardMeasure;
+//! use roughtraj::suspension::hazard::HazardLimits;
+//! use roughtraj::{PlanError, Planner, Scenario};
+//!
+//! let mut scenario = Scenario::crater_demo();
+//! scenario.solver.reject_hazards = true;
+//! // Rocky 7 has no limits: the plan is the plain one, with its hazards.
+//! let mut planner = scenario.planner(Path::new(".")).unwrap();
+//! let plan = planner.plan_checked(&scenario.start, &scenario.goal).unwrap();
+//! let pitch = plan.hazards.summary(HazardMeasure::Pitch).unwrap().worst.unwrap();
+//! println!("largest |pitch| {:.3} rad at t = {:.2} s", pitch.value, pitch.t_s);
+//! assert!(plan.hazards.violations.is_empty());
+//! // At most 0.2 rad of pitch: the crater wall is too steep, and the plan is refused.
+//! let mut vehicle = scenario.vehicle.build().unwrap();
+//! vehicle.limits = HazardLimits { max_pitch_rad: Some(0.2), ..HazardLimits::default() };
+//! let terrain = scenario.terrain.build(Path::new(".")).unwrap();
+//! let mut strict = Planner::new(terrain, vehicle, scenario.solver.clone()).unwrap();
+//! match strict.plan_checked(&scenario.start, &scenario.goal) {
+//!     Err(PlanError::HazardLimit(r)) => {
+//!         assert_eq!(r.measure, HazardMeasure::Pitch);
+//!         assert!(r.value > 0.2 && r.limit == 0.2);
+//!         println!("refused: {r}");
+//!     }
+//!     other => panic!("expected a hazard rejection, got {other:?}"),
+//! }
+//! ```
 
 use roughtraj_forward::Trajectory;
 use roughtraj_inverse::Solution;

@@ -31,6 +31,29 @@
 //!   and least at a corner) and at a smooth bump's peak under the face.
 //! * **Joint margin**, rad: for each joint `min(q − q_min, q_max − q)` (negative outside the
 //!   limit); the sample's margin is the least over the joints.
+//!
+//! # Example
+//! ```
+//! use roughtraj_suspension::hazard::{self, BodyGeometry, HazardOptions};
+//! use roughtraj_suspension::terrain::Plane;
+//! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
+//!
+//! let rover = RockerBogie::rocky7();
+//! let mut settler = Settler::new(&rover, ContactModel::Disc, SettleOptions::default());
+//! let side_slope = Plane { height: 0.0, slope_x: 0.0, slope_y: 0.3 }; // 16.7°, rising left
+//! let config = settler.settle(&side_slope, PlanarPose::default(), None, &[]).unwrap();
+//! let body = BodyGeometry::rocky7();
+//! let h = hazard::evaluate(&rover, &side_slope, &body, &config, &HazardOptions::default())
+//!     .unwrap();
+//! // Tipping over the downhill wheels: the centre of mass is 0.135 m above the contact plane and
+//! // 0.2 m from the right wheels, so the margin is atan(0.2/0.135) − atan(0.3) ≈ 0.69 rad.
+//! assert!((h.stability.angle_rad - ((0.2f64 / 0.135).atan() - 0.3f64.atan())).abs() < 0.01);
+//! assert_eq!(h.stability.axis.map(|(i, j)| (i.min(j), i.max(j))), Some((3, 5))); // rf, rr
+//! // The underside is 0.175 m from the plane along its normal: 0.175/cos 16.7° vertically.
+//! assert!((h.clearance_m - 0.1749694 / 0.3f64.atan().cos()).abs() < 1e-4);
+//! assert_eq!(h.lifted_count(), 0);
+//! assert!(h.joint_margin_rad > 0.7); // the rockers and bogies stay near 0 on a plane
+//! ```
 
 use nalgebra::{Matrix3, Vector3};
 use roughtraj_terrain::{Terrain, TerrainError};
