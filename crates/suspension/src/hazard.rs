@@ -512,7 +512,7 @@ const REFINE_ITERATIONS: usize = 40;
 
 /// The least vertical clearance of a wheel's rim above the terrain, m: the rim is the circle
 /// `c + r (sin a · forward − cos a · up)` (world frame), swept over `a ∈ [−π/2, π/2]` at
-/// [`RIM_SWEEP`]+1 angles and refined by golden-section search around the lowest.
+/// 37 angles (5° apart) and refined by golden-section search around the lowest.
 pub fn rim_gap<T: Terrain + ?Sized>(
     terrain: &T,
     centre: &Vector3<f64>,
