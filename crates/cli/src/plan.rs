@@ -157,6 +157,7 @@ pub fn solve_with(
         invalid(match e {
             PlanError::Terrain(e) => locate_terrain_error(source, limits, &e),
             PlanError::Actuation(e) => format!("vehicle.actuation: {e}"),
+            PlanError::Vehicle(e) => format!("vehicle: {e}"),
             PlanError::Inverse(InverseError::InvalidOption { field, reason }) => {
                 format!("solver.{field}: {reason}")
             }

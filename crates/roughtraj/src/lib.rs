@@ -9,8 +9,9 @@
 //! Actuator Dynamics").
 //!
 //! This facade re-exports the workspace's crates under one roof and adds:
-//! - [`Vehicle`]: suspension + contact model + actuation + simulation settings, with the
-//!   [`Vehicle::rocky7`] preset (JPL's Rocky 7 rocker-bogie rover);
+//! - [`Vehicle`]: suspension + contact model + actuation + simulation settings, from a vehicle
+//!   file ([`Vehicle::from_file`], docs/vehicles.md) or a preset ([`Vehicle::preset`]: `rocky7`,
+//!   JPL's Rocky 7 rocker-bogie rover, the reference vehicle; `osr`, `curiosity`, `husky`);
 //! - [`Planner`]: terrain + vehicle + settings, with a one-call [`Planner::plan`];
 //! - [`Scenario`]: the serde description of a planning problem (TOML or JSON files).
 //!
@@ -22,6 +23,7 @@
 //! | [`actuator`] | rate kinematics, actuator dynamics, wheel slip |
 //! | [`forward`] | control primitives and forward simulation |
 //! | [`inverse`] | trajectory generation by inverting the forward model |
+//! | [`vehicles`] | vehicle description files and the shipped presets |
 //!
 //! # Example: the paper's crater
 //! ```
@@ -62,6 +64,7 @@ pub use roughtraj_inverse as inverse;
 pub use roughtraj_newton as newton;
 pub use roughtraj_suspension as suspension;
 pub use roughtraj_terrain as terrain;
+pub use roughtraj_vehicle as vehicles;
 
 /// Why planning (or setting up a planner) failed.
 #[derive(Debug, thiserror::Error)]
@@ -72,6 +75,9 @@ pub enum PlanError {
     /// The actuation settings are invalid.
     #[error("vehicle actuation: {0}")]
     Actuation(#[source] ActuatorError),
+    /// The vehicle (preset or file) could not be read or is invalid.
+    #[error("vehicle: {0}")]
+    Vehicle(#[source] roughtraj_vehicle::VehicleError),
     /// The generator failed (including non-convergence, with the best iterate).
     #[error(transparent)]
     Inverse(#[from] InverseError),

@@ -10,6 +10,8 @@ use roughtraj_terrain::analytic::MAX_COORDINATE_M;
 use roughtraj_terrain::io::limits::read_to_string_bounded;
 use roughtraj_terrain::{Num, ReadLimits, TerrainSpec};
 
+use roughtraj_vehicle::VehicleError;
+
 use crate::{PlanError, Planner, Vehicle};
 
 /// The start of a plan: pose in the world and current velocity.
@@ -46,24 +48,56 @@ impl Start {
     }
 }
 
-/// The vehicle presets a scenario can name.
+/// The vehicle presets a scenario can name (the files in `vehicles/`, see docs/vehicles.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
     /// JPL's Rocky 7.
     #[default]
     Rocky7,
+    /// JPL's Open Source Rover.
+    Osr,
+    /// A Curiosity-class Mars rover.
+    Curiosity,
+    /// Clearpath's Husky, a four-wheel skid-steer UGV.
+    Husky,
 }
 
-/// The vehicle section of a scenario.
+impl Preset {
+    /// Every preset.
+    pub const ALL: [Preset; 4] = [Self::Rocky7, Self::Osr, Self::Curiosity, Self::Husky];
+
+    /// The preset's name, as written in files (`rocky7`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rocky7 => "rocky7",
+            Self::Osr => "osr",
+            Self::Curiosity => "curiosity",
+            Self::Husky => "husky",
+        }
+    }
+
+    /// The preset called `name`, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
+}
+
+/// The vehicle section of a scenario: a preset or a vehicle file, and the settings a scenario
+/// may change (contact model, actuator dynamics, simulation, settle).
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct VehicleSpec {
-    /// Which vehicle.
-    pub preset: Preset,
+    /// Which preset (default `rocky7` when no `file` is given).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<Preset>,
+    /// A vehicle file (`.toml` or `.json`), relative to the scenario file; not with `preset`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<PathBuf>,
     /// Contact model (`disc` or `vertical`).
     pub contact: ContactModel,
-    /// Actuator dynamics and slip; absent = ideal actuators, no slip.
+    /// Actuator dynamics and slip on the vehicle's wheels (they replace the vehicle file's
+    /// `[actuators]`); absent = the vehicle's own (the presets: ideal actuators, no slip).
     pub actuation: Option<Rocky7Actuation>,
     /// Forward simulation settings.
     pub simulation: SimOptions,
@@ -72,13 +106,36 @@ pub struct VehicleSpec {
 }
 
 impl VehicleSpec {
-    /// Builds the vehicle.
+    /// Builds the vehicle (a `file` relative to the working directory).
     pub fn build(&self) -> Result<Vehicle, PlanError> {
-        let mut v = match self.preset {
-            Preset::Rocky7 => match &self.actuation {
-                None => Vehicle::rocky7(),
-                Some(a) => Vehicle::rocky7_with(a).map_err(PlanError::Actuation)?,
-            },
+        self.build_in(Path::new("."))
+    }
+
+    /// Builds the vehicle, resolving a relative `file` against `base_dir` (the scenario's
+    /// directory).
+    pub fn build_in(&self, base_dir: &Path) -> Result<Vehicle, PlanError> {
+        let base = match (self.preset, &self.file) {
+            (Some(_), Some(_)) => {
+                return Err(PlanError::Vehicle(VehicleError::Invalid {
+                    origin: PathBuf::from("[vehicle]"),
+                    line: None,
+                    issue: roughtraj_vehicle::Issue {
+                        field: "vehicle.file".to_string(),
+                        message: "give either vehicle.preset or vehicle.file, not both"
+                            .to_string(),
+                    },
+                    more: 0,
+                }));
+            }
+            (None, Some(file)) => {
+                Vehicle::from_file(&base_dir.join(file)).map_err(PlanError::Vehicle)?
+            }
+            (preset, None) => Vehicle::preset(preset.unwrap_or_default().name())
+                .map_err(PlanError::Vehicle)?,
+        };
+        let mut v = match &self.actuation {
+            None => base,
+            Some(a) => base.with_actuation(a).map_err(PlanError::Actuation)?,
         };
         v.contact = self.contact;
         v.simulation = self.simulation;
@@ -288,7 +345,10 @@ impl Scenario {
     ///   the heading start.yaw + goal.yaw modulo 2π, turning by the wrapped change in (−π, π];
     /// - `start.v`, `goal.v`: |·| ≤ 100 m/s; `start.omega`, `goal.omega`: |·| ≤ 100 rad/s;
     /// - `solver.max_iterations`, `solver.max_flat_iterations`: 1 ..= 10 000;
-    /// - `vehicle.actuation.slip`: fractions in [0, 1), below 1 up to a 30° slope.
+    /// - `vehicle.actuation.slip`: fractions in [0, 1), below 1 up to a 30° slope;
+    /// - `vehicle.settle`: positive finite tolerances, at least one iteration
+    ///   (`SettleOptions::validate`), the error naming e.g. `vehicle.settle.tolerance_m`;
+    /// - `vehicle.preset` and `vehicle.file` not both given.
     pub fn validate(&self) -> Result<(), InvalidField> {
         let (s, g) = (&self.start, &self.goal);
         for (field, value, max, unit) in [
@@ -319,6 +379,23 @@ impl Scenario {
                     "between 1 and 10000 (a solve that needs more is not converging)",
                 ));
             }
+        }
+        if self.vehicle.preset.is_some() && self.vehicle.file.is_some() {
+            return Err(invalid(
+                "vehicle.file",
+                self.vehicle
+                    .file
+                    .as_deref()
+                    .unwrap_or(Path::new(""))
+                    .display(),
+                "given alone: a scenario names either vehicle.preset or vehicle.file, not both",
+            ));
+        }
+        if let Some(settle) = &self.vehicle.settle
+            && let Err(roughtraj_suspension::SettleError::InvalidOptions { field, value, hint }) =
+                settle.validate()
+        {
+            return Err(invalid(&format!("vehicle.settle.{field}"), Num(value), hint));
         }
         if let Some(a) = &self.vehicle.actuation {
             check_slip("vehicle.actuation.slip", &a.slip)?;
@@ -368,7 +445,10 @@ impl Scenario {
                 rim_height: 0.4,
                 rim_width: 1.0,
             },
-            vehicle: VehicleSpec::default(),
+            vehicle: VehicleSpec {
+                preset: Some(Preset::Rocky7),
+                ..VehicleSpec::default()
+            },
             start: Start {
                 x: 0.0,
                 y: 0.0,
@@ -458,7 +538,7 @@ impl Scenario {
             .terrain
             .build_with(base_dir, limits)
             .map_err(PlanError::Terrain)?;
-        let vehicle = self.vehicle.build()?;
+        let vehicle = self.vehicle.build_in(base_dir)?;
         Planner::new(terrain, vehicle, self.solver.clone())
     }
 }

@@ -1,11 +1,13 @@
 //! Vehicles: a suspension, a contact model, an actuation model and simulation settings.
 
+use std::path::Path;
 use std::sync::Arc;
 
-use roughtraj_actuator::{Actuation, ActuatorError, Rocky7Actuation};
+use roughtraj_actuator::{Actuation, ActuationSpec, ActuatorError, Rocky7Actuation};
 use roughtraj_forward::SimOptions;
 use roughtraj_suspension::hazard::{BodyGeometry, HazardLimits};
-use roughtraj_suspension::{ContactModel, RockerBogie, SettleOptions, Settler, Suspension};
+use roughtraj_suspension::{ContactModel, SettleOptions, Settler, Suspension};
+use roughtraj_vehicle::{Format, VehicleError, VehicleModel};
 
 /// A shared, type-erased suspension (cheap to clone into per-thread solvers).
 pub type SharedSuspension = Arc<dyn Suspension>;
@@ -32,28 +34,74 @@ pub struct Vehicle {
 }
 
 impl Vehicle {
-    /// JPL's Rocky 7 with ideal actuators and no slip (the paper's §6.1 set-up), disc contact,
-    /// the default forward model (RK4, steps of at most 20 cm, half a grid cell, 0.4 of the
-    /// shortest actuator time constant: `SimOptions::default`).
+    /// JPL's Rocky 7 (the `rocky7` preset, `vehicles/rocky7.toml`) with ideal actuators and no
+    /// slip (the paper's §6.1 set-up), disc contact, the default forward model (RK4, steps of
+    /// at most 20 cm, half a grid cell, 0.4 of the shortest actuator time constant:
+    /// `SimOptions::default`).
+    #[allow(clippy::expect_used)]
     pub fn rocky7() -> Self {
-        Self {
-            name: "rocky7".to_string(),
-            suspension: Arc::new(RockerBogie::rocky7()),
-            contact: ContactModel::Disc,
-            settle: SettleOptions::default(),
-            actuation: Actuation::rocky7_ideal(),
-            simulation: SimOptions::default(),
-            body: BodyGeometry::rocky7(),
-            limits: HazardLimits::default(),
-        }
+        // The embedded file is tested to build (and to equal the built-in geometry).
+        Self::preset("rocky7").expect("invariant: the embedded rocky7 preset is valid")
     }
 
     /// Rocky 7 with the given actuator dynamics and slip.
     pub fn rocky7_with(actuation: &Rocky7Actuation) -> Result<Self, ActuatorError> {
-        Ok(Self {
-            actuation: Actuation::rocky7(actuation)?,
-            ..Self::rocky7()
-        })
+        Self::rocky7().with_actuation(actuation)
+    }
+
+    /// A shipped preset (`rocky7`, `osr`, `curiosity`, `husky`: see docs/vehicles.md), with
+    /// disc contact and the default settle and simulation settings.
+    ///
+    /// # Errors
+    /// [`VehicleError::UnknownPreset`] naming the presets.
+    pub fn preset(name: &str) -> Result<Self, VehicleError> {
+        roughtraj_vehicle::preset(name).map(Self::from_model)
+    }
+
+    /// A vehicle file (`.toml` or `.json`, see docs/vehicles.md).
+    ///
+    /// # Errors
+    /// The file cannot be read or parsed, or a value is invalid (file, line and field named).
+    pub fn from_file(path: &Path) -> Result<Self, VehicleError> {
+        roughtraj_vehicle::from_path(path).map(Self::from_model)
+    }
+
+    /// A vehicle description in `format` (`origin` names it in error messages).
+    ///
+    /// # Errors
+    /// As [`Vehicle::from_file`].
+    pub fn from_text(text: &str, format: Format, origin: &Path) -> Result<Self, VehicleError> {
+        roughtraj_vehicle::from_text(text, format, origin).map(Self::from_model)
+    }
+
+    /// A built vehicle description, with disc contact and the default settle and simulation
+    /// settings.
+    pub fn from_model(model: VehicleModel) -> Self {
+        Self {
+            name: model.file.name,
+            suspension: model.suspension,
+            contact: ContactModel::Disc,
+            settle: SettleOptions::default(),
+            actuation: model.actuation,
+            simulation: SimOptions::default(),
+            body: model.file.body,
+            limits: model.file.limits,
+        }
+    }
+
+    /// The same vehicle with the actuator dynamics and slip of a scenario's
+    /// `[vehicle.actuation]` table, on its own wheel layout (they replace the file's
+    /// `[actuators]`, and its `steer_limit_rad` the file's steering limit).
+    ///
+    /// # Errors
+    /// Any invalid setting, as a typed error.
+    pub fn with_actuation(mut self, settings: &Rocky7Actuation) -> Result<Self, ActuatorError> {
+        let spec = ActuationSpec {
+            wheels: self.actuation.layout().wheels().to_vec(),
+            ..settings.spec()?
+        };
+        self.actuation = spec.build()?;
+        Ok(self)
     }
 
     /// The same vehicle with another contact model.
@@ -65,5 +113,14 @@ impl Vehicle {
     /// A suspension solver for this vehicle.
     pub fn settler(&self) -> Settler<SharedSuspension> {
         Settler::new(self.suspension.clone(), self.contact, self.settle)
+    }
+}
+
+/// A vehicle description in TOML: `"...".parse::<Vehicle>()` or `Vehicle::from_str(text)`.
+impl std::str::FromStr for Vehicle {
+    type Err = VehicleError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        Self::from_text(text, Format::Toml, Path::new("<vehicle text>"))
     }
 }
