@@ -121,8 +121,7 @@ impl VehicleSpec {
                     line: None,
                     issue: roughtraj_vehicle::Issue {
                         field: "vehicle.file".to_string(),
-                        message: "give either vehicle.preset or vehicle.file, not both"
-                            .to_string(),
+                        message: "give either vehicle.preset or vehicle.file, not both".to_string(),
                     },
                     more: 0,
                 }));
@@ -130,8 +129,9 @@ impl VehicleSpec {
             (None, Some(file)) => {
                 Vehicle::from_file(&base_dir.join(file)).map_err(PlanError::Vehicle)?
             }
-            (preset, None) => Vehicle::preset(preset.unwrap_or_default().name())
-                .map_err(PlanError::Vehicle)?,
+            (preset, None) => {
+                Vehicle::preset(preset.unwrap_or_default().name()).map_err(PlanError::Vehicle)?
+            }
         };
         let mut v = match &self.actuation {
             None => base,
@@ -395,7 +395,11 @@ impl Scenario {
             && let Err(roughtraj_suspension::SettleError::InvalidOptions { field, value, hint }) =
                 settle.validate()
         {
-            return Err(invalid(&format!("vehicle.settle.{field}"), Num(value), hint));
+            return Err(invalid(
+                &format!("vehicle.settle.{field}"),
+                Num(value),
+                hint,
+            ));
         }
         if let Some(a) = &self.vehicle.actuation {
             check_slip("vehicle.actuation.slip", &a.slip)?;
@@ -465,6 +469,31 @@ impl Scenario {
             },
             solver: GeneratorOptions::default(),
         }
+    }
+
+    /// The crater demo for another vehicle: every length of the crater and the goal of
+    /// [`Scenario::crater_demo`] times `scale` (angles and speeds unchanged), with `vehicle`.
+    /// The presets' demos use `scale` = the vehicle's wheelbase over Rocky 7's
+    /// (docs/vehicles.md).
+    pub fn crater_demo_scaled(scale: f64, vehicle: VehicleSpec) -> Self {
+        let mut s = Self::crater_demo();
+        if let TerrainSpec::Crater {
+            cx,
+            cy,
+            radius,
+            depth,
+            rim_height,
+            rim_width,
+        } = &mut s.terrain
+        {
+            for v in [cx, cy, radius, depth, rim_height, rim_width] {
+                *v *= scale;
+            }
+        }
+        s.goal.x *= scale;
+        s.goal.y *= scale;
+        s.vehicle = vehicle;
+        s
     }
 
     /// Parses TOML text (`origin` names the source in error messages).

@@ -1,6 +1,8 @@
 //! Integration tests of the roughtraj facade: scenarios, vehicles, the planner.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod vehicles;
+
 use std::path::Path;
 
 use roughtraj::inverse::InverseError;
