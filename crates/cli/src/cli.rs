@@ -21,6 +21,11 @@ Exit codes:
 /// motion over the terrain — through the rover's terrain-following suspension — ends at the goal.
 /// Units: metres, seconds, radians. World frame: x, y horizontal, z up; body frame: x forward,
 /// y left; +pitch = nose down, +roll = left side up.
+///
+/// Vehicles: the presets rocky7 (the paper's Rocky 7), osr, curiosity and husky, or your own
+/// rover described in a vehicle file — suspension (rocker_bogie or rigid), steering (explicit,
+/// ackermann, skid), actuators, body and limits; see `roughtraj vehicle --help` and
+/// docs/vehicles.md.
 #[derive(Debug, Parser)]
 #[command(name = "roughtraj", version, after_help = EXIT_CODES)]
 pub struct Cli {
@@ -73,6 +78,10 @@ pub enum Command {
     /// flat ground or solved with the 3D model from start cells on a terrain.
     #[command(after_help = crate::lattice::HELP)]
     Lattice(crate::lattice::LatticeArgs),
+    /// Vehicles: list the presets, show one's derived geometry (and draw it), check a vehicle
+    /// file (your own rover: docs/vehicles.md).
+    #[command(subcommand, after_help = crate::vehicle_cmd::HELP)]
+    Vehicle(crate::vehicle_cmd::VehicleCommand),
 }
 
 const VIEW_HELP: &str = "\
@@ -214,13 +223,6 @@ pub struct PlanArgs {
     pub view: Option<PathBuf>,
 }
 
-/// Vehicle presets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum VehicleArg {
-    /// JPL's Rocky 7 rocker-bogie rover.
-    Rocky7,
-}
-
 /// Contact models.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ContactArg {
@@ -248,9 +250,9 @@ pub struct SettleArgs {
     /// The poses: CSV with columns x,y,yaw (m, m, rad).
     #[arg(long, value_name = "POSES.csv")]
     pub poses: PathBuf,
-    /// The vehicle.
-    #[arg(long, value_enum, default_value_t = VehicleArg::Rocky7)]
-    pub vehicle: VehicleArg,
+    /// The vehicle: a preset (rocky7, osr, curiosity, husky) or a vehicle file (.toml, .json).
+    #[arg(long, value_name = "NAME|FILE", default_value = "rocky7")]
+    pub vehicle: String,
     /// The wheel-terrain contact model.
     #[arg(long, value_enum, default_value_t = ContactArg::Disc)]
     pub contact: ContactArg,

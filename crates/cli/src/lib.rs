@@ -23,6 +23,11 @@
 //!
 //! `roughtraj demo` runs the paper's crater example and draws the figure (docs/demo.png).
 //!
+//! `roughtraj vehicle list|show|check` lists the vehicle presets, shows a vehicle's derived
+//! geometry (wheel positions, joint and hazard limits; `--plot` draws side and top views) and
+//! validates a vehicle file (docs/vehicles.md); scenarios and `settle --vehicle` take a preset
+//! name or a vehicle file.
+//!
 //! `roughtraj terrain info FILE` and `roughtraj terrain sample FILE --points P.csv` show how a
 //! terrain file loads: size, cell, bounds, no-data count, height range; heights and gradients
 //! at points.
@@ -75,6 +80,7 @@ pub mod plot;
 pub mod settle;
 pub mod table;
 pub mod terrain_cmd;
+pub mod vehicle_cmd;
 pub mod view;
 
 pub use cli::{Cli, Command};
@@ -91,5 +97,6 @@ pub fn run(cli: &Cli) -> Result<(), CliError> {
         Command::Terrain(cli::TerrainCommand::Info(args)) => terrain_cmd::info(args, &limits),
         Command::Terrain(cli::TerrainCommand::Sample(args)) => terrain_cmd::sample(args, &limits),
         Command::Lattice(args) => lattice::run(args),
+        Command::Vehicle(command) => vehicle_cmd::run(command),
     }
 }

@@ -13,7 +13,7 @@ use roughtraj::terrain::{
 use roughtraj::{SharedSuspension, Vehicle};
 
 use crate::CliError;
-use crate::cli::{ContactArg, InterpolationArg, SettleArgs, VehicleArg};
+use crate::cli::{ContactArg, InterpolationArg, SettleArgs};
 use crate::output::{self, Inputs, PendingFile};
 use crate::plan::{describe_domain, extension};
 use crate::table::contact_columns;
@@ -462,10 +462,8 @@ pub fn run(args: &SettleArgs, limits: &ReadLimits) -> Result<(), CliError> {
         ContactArg::Disc => ContactModel::Disc,
         ContactArg::Vertical => ContactModel::Vertical,
     };
-    let mut vehicle = match args.vehicle {
-        VehicleArg::Rocky7 => Vehicle::rocky7(),
-    }
-    .with_contact(contact);
+    let (model, _) = crate::vehicle_cmd::resolve(&args.vehicle)?;
+    let mut vehicle = Vehicle::from_model(model).with_contact(contact);
     if let Some(tolerance_m) = args.tolerance {
         vehicle.settle.tolerance_m = tolerance_m;
     }

@@ -10,8 +10,8 @@ use roughtraj_actuator::{
 };
 use roughtraj_suspension::hazard::{BodyGeometry, HazardLimits};
 use roughtraj_suspension::{
-    JointLimit, MAX_JOINTS, MAX_WHEELS, RigidChassis, RockerBogie, RockerBogieGeometry,
-    RockerBogieSide, Suspension, WheelFrame,
+    GeometryError, JointLimit, MAX_JOINTS, MAX_WHEELS, RigidChassis, RockerBogie,
+    RockerBogieGeometry, RockerBogieSide, Suspension, WheelFrame,
 };
 
 use crate::error::Issue;
@@ -462,11 +462,17 @@ impl VehicleFile {
                 ),
             ));
         }
-        if let Err(e) = self.body.validate() {
-            issues.push(Issue::new("body", e.to_string()));
-        }
-        if let Err(e) = self.limits.validate() {
-            issues.push(Issue::new("limits", e.to_string()));
+        for result in [self.body.validate(), self.limits.validate()] {
+            match result {
+                Ok(()) => {}
+                Err(GeometryError::Invalid { field, reason }) => {
+                    issues.push(Issue::new(field, reason));
+                }
+                Err(GeometryError::NonFinite { what }) => {
+                    issues.push(Issue::new(what, "is not finite: give finite numbers"));
+                }
+                Err(e) => issues.push(Issue::new("body", e.to_string())),
+            }
         }
         let built = match &self.suspension {
             SuspensionSpec::RockerBogie(rb) => rocker_bogie(&mut issues, rb),
@@ -661,6 +667,10 @@ impl VehicleFile {
                 None
             }
         };
+        if !issues.is_empty() {
+            // The actuation would only repeat them (e.g. a NaN steering limit as a NaN stage).
+            return Err(issues);
+        }
         let actuation = match (&self.actuators, layout) {
             (_, None) => None,
             (None, Some(layout)) => Some(Actuation::ideal(layout)),

@@ -10,4 +10,5 @@ mod lattice;
 mod plan;
 mod reliability;
 mod settle;
+mod vehicle;
 mod view;

@@ -109,7 +109,7 @@ fn several_problems_are_all_listed_by_check() {
         fields.contains(&"suspension.rocker_limit_rad".to_string()),
         "{fields:?}"
     );
-    assert!(fields.contains(&"body".to_string()), "{fields:?}");
+    assert!(fields.contains(&"body.mass_kg".to_string()), "{fields:?}");
     let e = error_of(&text);
     assert!(e.contains("more problem"), "{e}");
     // With the suspension fixed, the unknown steered wheel is named.
