@@ -38,7 +38,8 @@ impl PyVehicle {
 
 #[pymethods]
 impl PyVehicle {
-    /// A preset vehicle (`"rocky7"`: JPL's Rocky 7 rocker-bogie rover), with any field of the
+    /// A preset vehicle (`"rocky7"`: JPL's Rocky 7 rocker-bogie rover; `"osr"`, `"curiosity"`,
+    /// `"husky"`: docs/vehicles.md), with any field of the
     /// scenario file's `[vehicle]` table as a keyword: `contact` (`"disc"` or `"vertical"`),
     /// `actuation` (a dict: `drive_tau_s`, `steer_tau_s`, `slip`, ...), `simulation`, `settle`.
     #[staticmethod]
@@ -58,7 +59,9 @@ impl PyVehicle {
         Self::from_vehicle_spec(from_py(spec, "vehicle spec")?)
     }
 
-    /// A vehicle from a `.toml` or `.json` file holding a `[vehicle]` table's fields.
+    /// A vehicle from a `.toml` or `.json` file: a vehicle description (docs/vehicles.md: a
+    /// file with a `[suspension]` table) or a `[vehicle]` table's fields (`preset` or `file`,
+    /// `contact`, `actuation`, ...).
     #[staticmethod]
     fn from_file(path: PathBuf) -> PyResult<Self> {
         let text = std::fs::read_to_string(&path).map_err(|e| {
@@ -68,6 +71,20 @@ impl PyVehicle {
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
+        let describes_vehicle = match ext.as_deref() {
+            Some("toml") => toml::from_str::<toml::Table>(&text)
+                .is_ok_and(|t| t.contains_key("suspension")),
+            Some("json") => serde_json::from_str::<serde_json::Value>(&text)
+                .is_ok_and(|v| v.get("suspension").is_some()),
+            _ => false,
+        };
+        if describes_vehicle {
+            let absolute = std::path::absolute(&path).unwrap_or(path);
+            return Self::from_vehicle_spec(VehicleSpec {
+                file: Some(absolute),
+                ..VehicleSpec::default()
+            });
+        }
         let spec: VehicleSpec = match ext.as_deref() {
             Some("toml") => toml::from_str(&text)
                 .map_err(|e| input_error(format!("{}: {e}", path.display())))?,

@@ -4,6 +4,7 @@ import csv
 import json
 import math
 import pickle
+from pathlib import Path
 import subprocess
 import threading
 import time
@@ -130,7 +131,7 @@ def test_input_errors_are_value_errors_with_the_rust_message(crater):
     with pytest.raises(ValueError, match="contact"):
         rt.Vehicle.preset("rocky7", contact="sticky")
     with pytest.raises(rt.RoughtrajInputError, match="preset"):
-        rt.Vehicle.preset("curiosity")
+        rt.Vehicle.preset("rocky8")
 
 
 def test_off_map_start_is_a_plan_error():
@@ -152,6 +153,20 @@ def test_vehicle_from_file_and_options(tmp_path, crater):
     plan = p.plan(START, GOAL)
     assert plan.converged and "d" in plan.parameters  # lagged actuators free the speed slope d
     assert pickle.loads(pickle.dumps(v)).spec == v.spec
+
+
+def test_vehicle_from_a_vehicle_file_and_the_presets(tmp_path):
+    examples = Path(__file__).resolve().parents[3] / "examples"
+    v = rt.Vehicle.from_file(examples / "my-rover.toml")
+    assert v.name == "my-rover"
+    assert v.wheel_names == ["lf", "rf", "lr", "rr"] and v.joint_names == []
+    husky = rt.Vehicle.preset("husky")
+    assert husky.name == "husky" and len(husky.wheel_names) == 4
+    assert rt.Vehicle.preset("osr").wheel_names == ["lf", "lm", "lr", "rf", "rm", "rr"]
+    bad = tmp_path / "bad.toml"
+    bad.write_text((examples / "my-rover.toml").read_text().replace("mass_kg = 20.0", "mass_kg = -1.0"))
+    with pytest.raises(rt.RoughtrajInputError, match="body.mass_kg"):
+        rt.Vehicle.from_file(bad)
 
 
 GOALS = [{"x": 3.0 + 0.4 * k, "y": 5.0 - 0.9 * k, "yaw": 1.0 - 0.3 * k, "v": 1.0} for k in range(5)]
