@@ -13,15 +13,21 @@ use crate::CliError;
 use crate::cli::ViewArgs;
 use crate::plan::{PlanRun, extension};
 
-/// The rover geometry the view draws for `vehicle` (Rocky 7 only until vehicles are files).
+/// The rover geometry the view draws for `vehicle`: a rocker-bogie preset's (the view draws
+/// rocker-bogies only; vehicle files other than the presets are not drawn yet).
 fn rover_geometry(vehicle: &str, source: &Path) -> Result<RockerBogieGeometry, CliError> {
-    match vehicle {
-        "rocky7" => Ok(RockerBogieGeometry::rocky7()),
-        other => Err(CliError::InvalidScenario {
-            path: source.to_path_buf(),
-            message: format!("the 3D view cannot draw vehicle `{other}` yet (only rocky7)"),
-        }),
+    if vehicle == "rocky7" {
+        return Ok(RockerBogieGeometry::rocky7());
     }
+    roughtraj::vehicles::preset(vehicle)
+        .ok()
+        .and_then(|m| m.rocker_bogie)
+        .ok_or_else(|| CliError::InvalidScenario {
+            path: source.to_path_buf(),
+            message: format!(
+                "the 3D view cannot draw vehicle `{vehicle}` yet (only the rocker-bogie presets)"
+            ),
+        })
 }
 
 /// Fails unless `path` ends in `.html` (checked before a solve, so a typo costs nothing).
@@ -199,7 +205,7 @@ pub fn run(args: &ViewArgs) -> Result<(), CliError> {
             })?;
     let vehicle = scenario
         .vehicle
-        .build()
+        .build_in(base)
         .map_err(|e| CliError::InvalidScenario {
             path: scenario_path.clone(),
             message: e.to_string(),

@@ -198,7 +198,7 @@ impl LatticeProblem {
         })?;
         let vehicle = spec
             .vehicle
-            .build()
+            .build_in(base_dir)
             .map_err(|e| LatticeError::invalid("vehicle", e.to_string()))?;
         let res = spec.grid.resolution_m;
         // The flat lattice's model: the vehicle's actuation on flat ground, RK4 with steps of at
