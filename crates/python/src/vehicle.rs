@@ -72,8 +72,9 @@ impl PyVehicle {
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
         let describes_vehicle = match ext.as_deref() {
-            Some("toml") => toml::from_str::<toml::Table>(&text)
-                .is_ok_and(|t| t.contains_key("suspension")),
+            Some("toml") => {
+                toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.contains_key("suspension"))
+            }
             Some("json") => serde_json::from_str::<serde_json::Value>(&text)
                 .is_ok_and(|v| v.get("suspension").is_some()),
             _ => false,
