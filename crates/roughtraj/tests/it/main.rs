@@ -3,6 +3,8 @@
 
 mod hazards;
 
+mod vehicles;
+
 use std::path::Path;
 
 use roughtraj::inverse::InverseError;
