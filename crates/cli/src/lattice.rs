@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use roughtraj::terrain::Terrain;
 use roughtraj_lattice::{
-    Lattice, LatticeError, LatticeProblem, LatticeSpec, Progress, RunOutput, Shard, ShardFile,
+    Lattice, LatticeError, LatticeProblem, LatticeSpec, Lut, Progress, RunOutput, Shard, ShardFile,
     TerrainSet, output,
 };
 
@@ -28,12 +28,15 @@ Examples:
   roughtraj lattice examples/lattice-rocky7-hills.toml --out hills.csv --plot hills.svg
   roughtraj lattice SPEC --shard 0/2 --out part0.json   (and 1/2 -> part1.json), then
   roughtraj lattice SPEC --merge part0.json --merge part1.json --out lattice.json
+  roughtraj lattice examples/lattice-rocky7-lut.toml --format lut --out table.json  # lookup table
 
 Formats (--format, default from the --out extension): nav2 (.json on flat ground: Nav2 Smac
 State Lattice `lattice_filepath`), sbpl (.mprim), csv (our table: one row per primitive, or per
 start cell and primitive on terrain), json (ours: spec, primitives with poses and controls,
 terrain rows with paths; the default for .json with a terrain). nav2 and sbpl are flat-ground
-formats. The spec is documented in docs/lattice.md.
+formats. lut (JSON, or CSV with a .csv --out): a lookup table of solved flat goals over the
+spec's [lut] axes, for seeding solves (roughtraj_lattice::lut::Lut::seed). The spec is
+documented in docs/lattice.md.
 
 Exit codes:
   0 ok, 1 bad spec / no primitive for a heading / symmetry check failed / cannot write, 2 usage.";
@@ -49,6 +52,9 @@ pub enum LatticeFormat {
     Csv,
     /// Our JSON.
     Json,
+    /// A lookup table of solved goals over the spec's `[lut]` axes (JSON, or CSV for a .csv
+    /// --out).
+    Lut,
 }
 
 /// Arguments of `roughtraj lattice`.
@@ -167,6 +173,9 @@ pub fn run(args: &LatticeArgs) -> Result<(), CliError> {
     }
     let base = args.spec.parent().unwrap_or(Path::new("."));
     let problem = LatticeProblem::new(spec, base).map_err(|e| spec_error(&args.spec, e))?;
+    if format == LatticeFormat::Lut {
+        return run_lut(args, &problem);
+    }
     let shard = match &args.shard {
         Some(s) => Shard::parse(s).map_err(|e| spec_error(&args.spec, e))?,
         None => Shard::ALL,
@@ -228,7 +237,9 @@ pub fn run(args: &LatticeArgs) -> Result<(), CliError> {
                     LatticeFormat::Nav2 => output::nav2_json(lattice, &today()),
                     LatticeFormat::Sbpl => output::sbpl_mprim(lattice),
                     LatticeFormat::Csv => output::flat_csv(lattice),
-                    LatticeFormat::Json => output::json(problem.spec(), lattice, None),
+                    LatticeFormat::Json | LatticeFormat::Lut => {
+                        output::json(problem.spec(), lattice, None)
+                    }
                 }
                 .map_err(|e| CliError::output(out, e))?;
                 write(out, &text)?;
@@ -256,6 +267,76 @@ pub fn run(args: &LatticeArgs) -> Result<(), CliError> {
     }
 }
 
+/// `--format lut`: builds the lookup table and writes it (JSON, or CSV for a .csv --out).
+fn run_lut(args: &LatticeArgs, problem: &LatticeProblem) -> Result<(), CliError> {
+    let usage = |message: &str| CliError::InvalidScenario {
+        path: args.spec.clone(),
+        message: message.to_string(),
+    };
+    if args.shard.is_some() || !args.merge.is_empty() {
+        return Err(usage(
+            "--format lut does not take --shard or --merge (a table is built in one run)",
+        ));
+    }
+    if problem.spec().terrain.is_some() {
+        return Err(usage(
+            "a lookup table holds flat-ground solutions; remove [terrain] and [region] from the spec",
+        ));
+    }
+    if args.plot.is_some() {
+        return Err(usage("--plot draws primitives; a lookup table has none"));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| usage(&e.to_string()))?;
+    let bar = Bar {
+        bar: Mutex::new(None),
+        visible: std::io::stderr().is_terminal(),
+    };
+    let started = Instant::now();
+    let table = pool.install(|| Lut::build(problem, &bar));
+    bar.finish();
+    let table = table.map_err(|e| spec_error(&args.spec, e))?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let s = &table.stats;
+    println!(
+        "lut          {} nodes for {} ({} x, {} y, {} yaw, {} v0, {} ω0): {} converged; {} solved by continuation ({} from a neighbour, {} from the closed form, {} roots), {} by the mirror",
+        s.cells,
+        table.vehicle,
+        table.axes.x_m.count,
+        table.axes.y_m.count,
+        table.axes.yaw_rad.count,
+        table.axes.start_speed_m_s.count,
+        table.axes.start_yaw_rate_rad_s.count,
+        s.converged,
+        s.solved,
+        s.from_neighbour,
+        s.from_closed_form,
+        s.roots,
+        s.mirrored
+    );
+    println!(
+        "symmetry     {} mirrored nodes solved too: {} mismatches, max deviation {:.1e}",
+        s.symmetry_checked, s.symmetry_mismatches, s.max_symmetry_deviation
+    );
+    println!(
+        "time         {elapsed:.2} s on {} threads ({} flat solves)",
+        pool.current_num_threads(),
+        s.solves
+    );
+    if let Some(out) = &args.out {
+        let text = if extension(out).as_deref() == Some("csv") {
+            table.to_csv()
+        } else {
+            table.to_json()
+        }
+        .map_err(|e| CliError::output(out, e))?;
+        write(out, &text)?;
+    }
+    Ok(())
+}
+
 fn problem_terrain(problem: &LatticeProblem, base: &Path) -> Option<std::sync::Arc<dyn Terrain>> {
     problem.spec().terrain.as_ref()?.build(base).ok()
 }
@@ -281,6 +362,9 @@ fn resolve_format(args: &LatticeArgs, terrain: bool) -> Result<LatticeFormat, Cl
             });
         }
     };
+    if format == LatticeFormat::Lut {
+        return Ok(format);
+    }
     if terrain && matches!(format, LatticeFormat::Nav2 | LatticeFormat::Sbpl) {
         return Err(CliError::InvalidScenario {
             path: args.spec.clone(),

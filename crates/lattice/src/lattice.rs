@@ -271,6 +271,12 @@ impl LatticeProblem {
         &self.limits
     }
 
+    /// The flat generator: the vehicle's actuation on flat ground, the spec's `[solver]`
+    /// settings (what the flat solves and [`crate::lut::Lut::build`] use).
+    pub fn flat_generator(&self) -> &Generator<SharedSuspension, Actuation> {
+        &self.flat_generator
+    }
+
     /// The flat model's simulation settings (RK4, flat, steps ≤ a quarter cell).
     pub fn check_options(&self) -> &SimOptions {
         &self.check_options

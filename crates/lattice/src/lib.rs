@@ -72,6 +72,7 @@
 
 mod headings;
 mod lattice;
+pub mod lut;
 pub mod output;
 mod primitive;
 mod spec;
@@ -84,6 +85,7 @@ pub use lattice::{
     FlatJob, FlatResult, Lattice, LatticeProblem, LatticeStats, Limits, MIRROR_TOLERANCE,
     SolveOutcome,
 };
+pub use lut::{Lut, LutAxis, LutSpec};
 pub use primitive::{
     ControlRecord, Metrics, Primitive, STRAIGHT_CURVATURE, min_turning_radius, resample,
     steer_angle,
@@ -159,6 +161,20 @@ pub enum LatticeError {
     #[error("shards: {message}")]
     Shard {
         /// What is wrong.
+        message: String,
+    },
+    /// A lookup table's mirrored node, solved too, differs from the mirror image of its
+    /// canonical node (a symmetry failure of the flat model or solver).
+    #[error(
+        "lookup table symmetry check failed at node {cell} (x {:.3} m, y {:.3} m, yaw {:.3} rad, v0 {:.3} m/s, ω0 {:.3} rad/s): {message}",
+        values[0], values[1], values[2], values[3], values[4]
+    )]
+    LutSymmetry {
+        /// The node's index.
+        cell: usize,
+        /// Its values `[x, y, yaw, v0, ω0]`.
+        values: [f64; 5],
+        /// What differs.
         message: String,
     },
     /// An output could not be encoded.

@@ -7,6 +7,7 @@ use roughtraj::inverse::GeneratorOptions;
 use roughtraj::terrain::TerrainSpec;
 
 use crate::LatticeError;
+use crate::lut::LutSpec;
 
 /// A complete lattice description. Unknown fields are errors.
 ///
@@ -56,6 +57,9 @@ pub struct LatticeSpec {
     /// Generator settings (tolerances, iterations); default: the fast flat seed (RK4, 20 cm).
     #[serde(default = "GeneratorOptions::fast_flat")]
     pub solver: GeneratorOptions,
+    /// A lookup table of solved goals (`--format lut`); see [`crate::lut`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lut: Option<LutSpec>,
 }
 
 /// The grid.
@@ -506,6 +510,9 @@ impl LatticeSpec {
                 }
             }
             (None, None) => {}
+        }
+        if let Some(lut) = &self.lut {
+            lut.validate(&self.motion)?;
         }
         Ok(())
     }

@@ -139,3 +139,52 @@ fn lattice_errors_name_the_field_and_refuse_planner_formats_on_terrain() {
     assert_eq!(code, 1);
     assert!(stderr.contains("i/n"), "{stderr}");
 }
+
+#[test]
+fn lattice_writes_a_lookup_table_that_loads_back() {
+    let dir = tmpdir("lattice-lut");
+    let spec = dir.join("spec.toml");
+    let lut = "[lut]\nx_m = { min = 1.0, max = 5.0, count = 5 }\ny_m = { min = -2.0, max = 2.0, count = 5 }\nyaw_rad = { min = -1.0, max = 1.0, count = 3 }\n";
+    std::fs::write(&spec, format!("{SPEC}{lut}")).unwrap();
+    let s = spec.to_str().unwrap();
+    let json = dir.join("t.json");
+    let csv = dir.join("t.csv");
+    let (code, stdout, stderr) = outcome(&run(&[
+        "lattice",
+        s,
+        "--format",
+        "lut",
+        "--out",
+        json.to_str().unwrap(),
+    ]));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("lut          75 nodes"), "{stdout}");
+    let table =
+        roughtraj_lattice::Lut::from_json_str(&std::fs::read_to_string(&json).unwrap(), &json)
+            .unwrap();
+    assert_eq!(table.cells.len(), 75);
+    assert!(table.cells.iter().all(|c| c.converged()));
+    let (code, _, stderr) = outcome(&run(&[
+        "lattice",
+        s,
+        "--format",
+        "lut",
+        "--out",
+        csv.to_str().unwrap(),
+    ]));
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 76);
+    // Without a [lut] section: a spec error naming the section.
+    let plain = dir.join("plain.toml");
+    std::fs::write(&plain, SPEC).unwrap();
+    let (code, _, stderr) = outcome(&run(&[
+        "lattice",
+        plain.to_str().unwrap(),
+        "--format",
+        "lut",
+        "--out",
+        json.to_str().unwrap(),
+    ]));
+    assert_eq!(code, 1);
+    assert!(stderr.contains("[lut]"), "{stderr}");
+}

@@ -5,5 +5,6 @@
 mod common;
 mod determinism;
 mod formats;
+mod lut;
 mod spec;
 mod terrain;
