@@ -15,6 +15,7 @@
 //!    convergence rate, iterations, 2D miss, solve time per level.
 //! 3. [`planar`]: the flat solver on the standard 150-goal grid.
 //! 4. [`suspension`]: settles per second (cold, warm) and contact residuals.
+//! 5. [`lut`]: lookup tables of solved goals as initial guesses (`experiment lut`).
 //!
 //! [`run::run`] runs them in parallel (rayon; each worker owns its generator, and the solver has
 //! no inner parallelism) with per-trial random streams ([`rng::SplitMix64::stream`]), so results
@@ -35,6 +36,7 @@
 
 pub mod crater;
 pub mod integrators;
+pub mod lut;
 pub mod planar;
 pub mod report;
 pub mod rng;

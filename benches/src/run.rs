@@ -280,7 +280,14 @@ pub fn write_outputs(results: &Results) -> Result<Vec<PathBuf>, ExperimentError>
     let p = dir.join("planar_grid.csv");
     write_csv(&p, &results.planar)?;
     written.push(p);
-    write(&results.config.report, &report::markdown(results))?;
+    let mut markdown = report::markdown(results);
+    // Keep the section `experiment lut` writes (it is not regenerated here).
+    if let Ok(old) = std::fs::read_to_string(&results.config.report)
+        && let Some(section) = crate::lut::section_of(&old)
+    {
+        markdown = crate::lut::replace_section(&markdown, section);
+    }
+    write(&results.config.report, &markdown)?;
     written.push(results.config.report.clone());
     Ok(written)
 }

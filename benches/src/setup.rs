@@ -22,6 +22,9 @@ pub enum ExperimentError {
     /// The forward model rejected its set-up.
     #[error("forward model set-up failed: {0}")]
     Forward(#[from] ForwardError),
+    /// A lattice or lookup-table spec was rejected.
+    #[error("lattice: {0}")]
+    Lattice(#[from] roughtraj_lattice::LatticeError),
     /// An output file could not be written.
     #[error("cannot write {path}: {source}; check that the directory exists and is writable")]
     Io {

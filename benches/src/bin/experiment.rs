@@ -150,6 +150,27 @@ fn main_inner() -> Result<(), ExperimentError> {
                 );
                 return Ok(());
             }
+            "lut" => {
+                // Lookup tables for initial guesses: both flat models; writes its section of
+                // the report (`--report`, default docs/results.md).
+                let studies = [
+                    roughtraj_benches::lut::run(roughtraj_inverse::FlatModel::ClosedForm)?,
+                    roughtraj_benches::lut::run(roughtraj_inverse::FlatModel::Simulated)?,
+                ];
+                let section = roughtraj_benches::lut::markdown(&studies);
+                println!("{section}");
+                let path = report
+                    .clone()
+                    .unwrap_or_else(|| Config::new(quick, seed).report);
+                let old = std::fs::read_to_string(&path).unwrap_or_default();
+                let text = roughtraj_benches::lut::replace_section(&old, &section);
+                std::fs::write(&path, text).map_err(|source| ExperimentError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+                eprintln!("wrote {}", path.display());
+                return Ok(());
+            }
             "-h" | "--help" => return Err(ExperimentError::Usage("help".into())),
             other => {
                 return Err(ExperimentError::Usage(format!(
