@@ -31,6 +31,11 @@
 //! 5. Poses are resampled every ≈ one cell of arc, the start left out, the last replaced by
 //!    the exact end state (the simulated end is within the solver's tolerance of it).
 //!
+//! # Lookup tables
+//! [`lut`] builds tables of solved flat goals over (x, y, yaw, v0, ω0) by warm-started
+//! continuation and the mirror symmetry (`--format lut`), and seeds solves by interpolating
+//! them ([`Lut::seed`]).
+//!
 //! Nav2's fields for a cubic-ω primitive (see docs/lattice.md): `trajectory_length` = ∫|v| dt;
 //! `arc_length` = the part of it where |κ| = |ω/v| ≥ 1e-3 1/m; `straight_length` = the rest;
 //! `trajectory_radius` = the tightest radius 1/max|κ| (0 when straight); `turning_radius` in
