@@ -20,9 +20,13 @@
 //!    becomes a new root.
 //! 3. Repair: a node that failed is retried from neighbours that converged after it.
 //! 4. The other half is filled in by the mirror, and a sample of its nodes
-//!    ([`LutSpec::symmetry_checks`]) is *solved too*, from the mirror image of the seed its
-//!    canonical node was solved from: the solution must equal the mirrored one to
-//!    [`LUT_SYMMETRY_TOLERANCE`], else the build fails ([`LatticeError::LutSymmetry`]).
+//!    ([`LutSpec::symmetry_checks`]) is *solved too*: (a) the mirrored parameters must reach
+//!    the node's goal without a Newton step, else the build fails
+//!    ([`LatticeError::LutSymmetry`]: the model is not mirror-symmetric); (b) the node solved on
+//!    its own, from the mirror image of the seed its canonical node was solved from, must land
+//!    on the mirrored parameters to [`LUT_SYMMETRY_TOLERANCE`]; the checks that take another
+//!    Newton path (the solver is symmetric only to round-off, e.g. in the yaw error's wrap,
+//!    which can matter on hard goals) are counted in [`LutStats::symmetry_mismatches`].
 //!
 //! # How a table seeds a solve ([`Lut::seed`])
 //! The query (goal x, y, wrapped yaw, start v0, ω0) is clamped to the axes; the parameters are
@@ -95,8 +99,9 @@ use crate::{LatticeError, LatticeProblem, Progress};
 pub const LUT_FORMAT: &str = "roughtraj-lut";
 
 /// Largest |difference| of any parameter between a mirrored node's independent solve and the
-/// mirror image of its canonical node's solution (rad/sᵏ⁺¹ or s). The flat models are
-/// symmetric to round-off, so the two solves take mirrored Newton steps.
+/// mirror image of its canonical node's solution (rad/sᵏ⁺¹ or s) for the two to count as
+/// equal. The flat models are symmetric to round-off, so the two solves take mirrored Newton
+/// steps (measured: ≤ 1e-12 with the closed-form model, ≤ 2e-7 with the simulated one).
 pub const LUT_SYMMETRY_TOLERANCE: f64 = 1e-6;
 
 /// How many converged neighbours a node's solve tries as seeds before the closed-form guess.
@@ -685,8 +690,8 @@ impl Lut {
     ///
     /// # Errors
     /// [`LatticeError::Invalid`] when the spec has no `[lut]` section;
-    /// [`LatticeError::LutSymmetry`] when a mirrored node's own solve differs from the mirror
-    /// image of its canonical node.
+    /// [`LatticeError::LutSymmetry`] when a mirrored node's parameters do not reach its goal
+    /// (the model is not mirror-symmetric).
     pub fn build(problem: &LatticeProblem, progress: &dyn Progress) -> Result<Self, LatticeError> {
         let spec = problem.spec();
         let lut = spec.lut.as_ref().ok_or_else(|| {
