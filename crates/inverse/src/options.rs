@@ -87,7 +87,8 @@ pub struct GeneratorOptions {
     /// How the 3D solve obtains its Jacobians.
     pub jacobian: JacobianStrategy,
     /// Estimate the integration error of every solution (the final controls re-simulated at
-    /// half the step: one extra terminal-only simulation); see [`IntegrationEstimate`].
+    /// half the step: one extra terminal-only simulation); see
+    /// [`IntegrationEstimate`](crate::IntegrationEstimate).
     pub check_integration: bool,
     /// Make an integration-error estimate above the tolerances an error
     /// ([`InverseError::IntegrationError`]) instead of a flag on the solution.
