@@ -152,3 +152,46 @@ fn reverse_example_backs_up_to_the_goal_with_every_wheel_on_the_ground() {
         assert!(speed < 0.0, "every sample backs up: {line}");
     }
 }
+
+/// A vehicle file's `[limits]` turn into flagged violations, and `[solver] reject_hazards`
+/// makes the plan a failure (exit 3, outputs written, the message naming the measure): the
+/// whole path from a user's vehicle file, not a limit set in code.
+#[test]
+fn a_vehicle_files_limits_reject_a_plan_that_violates_them() {
+    let dir = tmpdir("plan-vehicle-limits");
+    let rover = std::fs::read_to_string(workspace().join("examples/my-rover.toml")).unwrap();
+    let tight = rover.replace("max_pitch_rad = 0.5", "max_pitch_rad = 0.1");
+    assert_ne!(
+        rover, tight,
+        "examples/my-rover.toml sets max_pitch_rad = 0.5"
+    );
+    std::fs::write(dir.join("tight-rover.toml"), tight).unwrap();
+    let scenario = std::fs::read_to_string(workspace().join("examples/my-rover-crater.toml"))
+        .unwrap()
+        .replace("file = \"my-rover.toml\"", "file = \"tight-rover.toml\"");
+    for (name, reject) in [("flagged", false), ("rejected", true)] {
+        let text = if reject {
+            format!("{scenario}\n[solver]\nreject_hazards = true\n")
+        } else {
+            scenario.clone()
+        };
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let out = dir.join(format!("{name}.csv"));
+        let (code, stdout, stderr) = outcome(&run(&[
+            "plan",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        assert!(stdout.contains("VIOLATION"), "{name}: {stdout}");
+        assert!(stdout.contains("pitch"), "{name}: {stdout}");
+        if reject {
+            assert_eq!(code, 3, "stdout: {stdout}\nstderr: {stderr}");
+            assert!(stderr.contains("pitch"), "{stderr}");
+        } else {
+            assert_eq!(code, 0, "stderr: {stderr}");
+        }
+        assert!(out.exists(), "{name}: the trajectory is written either way");
+    }
+}
