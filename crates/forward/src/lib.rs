@@ -27,6 +27,13 @@
 //! step) and [`Simulator::simulate_trajectory`] (a sample per step); both run the same loop, so
 //! their terminal states are bit-identical.
 //!
+//! # Exact derivatives
+//! [`Simulator::simulate_terminal_jacobian`] runs the same simulation and also propagates the
+//! derivative of the state with respect to every free parameter (tangent propagation through
+//! the commands, the actuators, the kinetic model, the settle's implicit-function sensitivity
+//! and the integrator's stages): the exact Jacobian of the terminal state, in one simulation
+//! at ~1.5× the cost (docs/models.md §5). Speeds may be negative (reverse motion).
+//!
 //! # Example
 //! ```
 //! use roughtraj_actuator::{Actuation, BodyVelocity};
@@ -45,6 +52,11 @@
 //! assert!((end.x - 2.0 * slope.cos()).abs() < 1e-3); // map distance = v t cos(slope)
 //! assert!(end.pitch < 0.0); // driving uphill: nose up = negative pitch
 //! assert_eq!(end.t, controls.duration());
+//! // The same simulation with its exact derivatives: climbing longer (t_f) ends farther up.
+//! let jacobian = sim.simulate_terminal_jacobian(&hill, &start, &controls, None).unwrap();
+//! assert_eq!(jacobian.state, end);
+//! let t_f = controls.duration_index().unwrap();
+//! assert!((jacobian.x[t_f] - slope.cos()).abs() < 1e-3); // ∂x/∂t_f = v cos(slope)
 //! ```
 
 mod controls;
