@@ -221,6 +221,10 @@ pub struct PlanArgs {
     /// Write the 3D view: one self-contained .html page (see `roughtraj view --help`).
     #[arg(long, value_name = "FILE.html")]
     pub view: Option<PathBuf>,
+    /// Seed the flat (2D) solve from a lookup table of solved goals (`roughtraj lattice SPEC
+    /// --format lut`), interpolated at the goal, instead of the closed-form guess.
+    #[arg(long, value_name = "TABLE.json")]
+    pub lut: Option<PathBuf>,
 }
 
 /// Contact models.

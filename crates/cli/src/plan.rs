@@ -154,7 +154,7 @@ fn terrain_name(scenario: &Scenario) -> &'static str {
 /// as a run with `failure` set (so its best iterate can still be written); other failures are
 /// errors.
 pub fn solve(scenario: Scenario, source: &Path, base_dir: &Path) -> Result<PlanRun, CliError> {
-    solve_with(scenario, source, base_dir, &ReadLimits::default())
+    solve_with(scenario, source, base_dir, &ReadLimits::default(), None)
 }
 
 /// [`solve`], reading grid files within `limits`.
@@ -166,6 +166,7 @@ pub fn solve_with(
     source: &Path,
     base_dir: &Path,
     limits: &ReadLimits,
+    lut: Option<&roughtraj_lattice::lut::Lut>,
 ) -> Result<PlanRun, CliError> {
     let invalid = |message: String| CliError::InvalidScenario {
         path: source.to_path_buf(),
@@ -203,8 +204,16 @@ pub fn solve_with(
             message,
         })?;
     }
+    // A lookup table seeds the flat stage with its interpolation at the goal (no converged node
+    // near it: the closed-form guess, as without a table).
+    let seed = lut.and_then(|t| {
+        t.seed(
+            &scenario.goal,
+            roughtraj::actuator::BodyVelocity::new(scenario.start.v, scenario.start.omega),
+        )
+    });
     let started = Instant::now();
-    let result = planner.plan(&scenario.start, &scenario.goal);
+    let result = planner.plan_from(&scenario.start, &scenario.goal, seed.as_deref());
     let elapsed = started.elapsed();
     let (solution, failure) = match result {
         Ok(s) => (s, None),
@@ -808,7 +817,26 @@ pub fn run(args: &PlanArgs, limits: &ReadLimits) -> Result<(), CliError> {
     for out in args.out.iter().chain(&args.plot).chain(&args.view) {
         inputs.check_output(out)?;
     }
-    let run = solve_with(scenario, &args.scenario, base, limits)?;
+    let lut = match &args.lut {
+        Some(path) => {
+            inputs.add(path);
+            let table = roughtraj_lattice::lut::Lut::from_path(path).map_err(|source| {
+                CliError::Lattice {
+                    path: path.clone(),
+                    source: Box::new(source),
+                }
+            })?;
+            table
+                .check_options(&scenario.solver)
+                .map_err(|source| CliError::Lattice {
+                    path: path.clone(),
+                    source: Box::new(source),
+                })?;
+            Some(table)
+        }
+        None => None,
+    };
+    let run = solve_with(scenario, &args.scenario, base, limits, lut.as_ref())?;
     let report = run.report();
     let hazards = run.hazards().and_then(Result::ok);
     let mut pending = Vec::new();

@@ -144,8 +144,23 @@ impl Planner {
     /// carries the best iterate ([`InverseError::NotConverged`]). Hazards are not evaluated
     /// here, and `reject_hazards` is not applied: use [`plan_checked`](Self::plan_checked).
     pub fn plan(&mut self, start: &Start, goal: &Goal) -> Result<Solution, InverseError> {
+        self.plan_from(start, goal, None)
+    }
+
+    /// [`plan`](Self::plan) with the flat stage started from `initial` (its parameters
+    /// `[ω₁ … ω_n, t_f]`, e.g. a lookup table's interpolated seed) instead of the closed-form
+    /// guess; None plans as `plan` does.
+    ///
+    /// # Errors
+    /// As [`plan`](Self::plan); [`InverseError::Start`] for a malformed `initial`.
+    pub fn plan_from(
+        &mut self,
+        start: &Start,
+        goal: &Goal,
+        initial: Option<&[f64]>,
+    ) -> Result<Solution, InverseError> {
         self.generator
-            .generate(self.terrain.as_ref(), &start.state(), goal)
+            .generate_from(self.terrain.as_ref(), &start.state(), goal, initial)
     }
 
     /// Plans like [`plan`](Self::plan), then evaluates the hazards along the trajectory

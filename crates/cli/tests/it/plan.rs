@@ -195,3 +195,52 @@ fn a_vehicle_files_limits_reject_a_plan_that_violates_them() {
         assert!(out.exists(), "{name}: the trajectory is written either way");
     }
 }
+
+/// `plan --lut`: a goal that the closed-form guess cannot reach (behind and beside the rover,
+/// turned the other way) plans when the flat stage starts from a lookup table's seed.
+#[test]
+fn a_lookup_table_seeds_a_plan_the_closed_form_guess_cannot_start() {
+    let dir = tmpdir("plan-lut");
+    let table = dir.join("table.json");
+    let spec = workspace().join("examples/lattice-rocky7-lut.toml");
+    let (code, _, stderr) = outcome(&run(&[
+        "lattice",
+        spec.to_str().unwrap(),
+        "--format",
+        "lut",
+        "--out",
+        table.to_str().unwrap(),
+    ]));
+    assert_eq!(code, 0, "{stderr}");
+    let scenario = dir.join("behind.toml");
+    std::fs::write(
+        &scenario,
+        "[terrain]\nkind = \"plane\"\n[vehicle]\npreset = \"rocky7\"\n\
+         [start]\nx = 0.0\ny = 0.0\nyaw = 0.0\nv = 1.0\n\
+         [goal]\nx = -1.0\ny = 1.5\nyaw = -2.0\nv = 1.0\n",
+    )
+    .unwrap();
+    let out = dir.join("traj.csv");
+    let plan = |lut: Option<&std::path::Path>| {
+        let mut args = vec![
+            "plan",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if let Some(l) = lut {
+            args.extend(["--lut", l.to_str().unwrap()]);
+        }
+        outcome(&run(&args))
+    };
+    let (cold, stdout, _) = plan(None);
+    assert_eq!(cold, 3, "the closed-form guess fails here: {stdout}");
+    let (seeded, stdout, stderr) = plan(Some(&table));
+    assert_eq!(seeded, 0, "{stdout}\n{stderr}");
+    assert!(stdout.contains("converged     yes"), "{stdout}");
+    check_trajectory(&out, &scenario);
+    // A table that is not a table is a clear error naming the file.
+    let (code, _, stderr) = plan(Some(&scenario));
+    assert_ne!(code, 0);
+    assert!(stderr.contains("behind.toml"), "{stderr}");
+}
