@@ -720,9 +720,11 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
         if attitude_dot.len() < nd || out_dot.len() < nd {
             return Err(ActuatorError::TangentsUnsupported);
         }
-        check_attitude(attitude)?;
-        let (keep, keep_dot) = self.keep_with_tangent(attitude, &attitude_dot[..nd])?;
-        let (mut r1, mut r2) = (0.0, 0.0);
+        // The primal is `current_velocity`'s (it validates the attitude and sets the speeds).
+        let Some(velocity) = self.current_velocity(attitude)? else {
+            return Ok(None);
+        };
+        let (_, keep_dot) = self.keep_with_tangent(attitude, &attitude_dot[..nd])?;
         let mut r1_dot = [0.0; MAX_DIRECTIONS];
         let mut r2_dot = [0.0; MAX_DIRECTIONS];
         // Right after a reset the drive outputs and steering angles do not depend on the
@@ -731,11 +733,10 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
             .layout
             .wheels()
             .iter()
-            .zip(self.wheels.iter_mut())
+            .zip(&self.wheels)
             .zip(self.tangents.wheels.iter_mut())
         {
             let y = ws.drive.output();
-            ws.speed_mps = keep * y;
             for d in 0..nd {
                 wt.speed[d] = keep_dot[d] * y;
                 if ws.steer.is_some() {
@@ -748,24 +749,10 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                     r2_dot[d] -= w.y_m * wt.speed[d];
                 }
             }
-            if ws.steer.is_some() {
-                WheelLayout::accumulate_steered(
-                    w,
-                    ws.speed_mps,
-                    ws.cos_steer,
-                    ws.sin_steer,
-                    &mut r1,
-                    &mut r2,
-                );
-            } else {
-                WheelLayout::accumulate_fixed(w, ws.speed_mps, &mut r1, &mut r2);
-            }
         }
-        let velocity = self.layout.solve(r1, r2)?;
         for d in 0..nd {
             out_dot[d] = self.layout.solve_tangent(r1_dot[d], r2_dot[d]);
         }
-        self.last = Some(velocity);
         Ok(Some(velocity))
     }
 

@@ -531,15 +531,16 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         }
     }
 
-    fn run<T: Terrain + ?Sized, C: Controls>(
-        &mut self,
+    /// Checks a simulation's inputs (a finite start, a positive finite duration) and returns
+    /// the duration and the step count: `steps` (at least 1), or
+    /// [`step_count`](Self::step_count)'s.
+    pub(crate) fn checked_steps<T: Terrain + ?Sized, C: Controls>(
+        &self,
         terrain: &T,
         start: &StartState,
         controls: &C,
         steps: Option<usize>,
-        source: AttitudeSource<'_>,
-        sink: &mut dyn FnMut(&VehicleState),
-    ) -> Result<VehicleState, ForwardError> {
+    ) -> Result<(f64, usize), ForwardError> {
         let p = start.pose;
         for (field, value) in [
             ("pose.x", p.x),
@@ -553,13 +554,26 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             }
         }
         let t_f = controls.duration();
+        if !(t_f.is_finite() && t_f > 0.0) {
+            return Err(ForwardError::InvalidDuration { duration: t_f });
+        }
         let n = match steps {
             Some(n) => n.max(1),
             None => self.step_count(terrain, controls)?,
         };
-        if !(t_f.is_finite() && t_f > 0.0) {
-            return Err(ForwardError::InvalidDuration { duration: t_f });
-        }
+        Ok((t_f, n))
+    }
+
+    fn run<T: Terrain + ?Sized, C: Controls>(
+        &mut self,
+        terrain: &T,
+        start: &StartState,
+        controls: &C,
+        steps: Option<usize>,
+        source: AttitudeSource<'_>,
+        sink: &mut dyn FnMut(&VehicleState),
+    ) -> Result<VehicleState, ForwardError> {
+        let (t_f, n) = self.checked_steps(terrain, start, controls, steps)?;
         let dt = t_f / n as f64;
         self.actuation
             .reset(start.velocity)

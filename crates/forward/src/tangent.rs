@@ -204,25 +204,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         sink: &mut dyn FnMut(&VehicleState),
     ) -> Result<TerminalJacobian, ForwardError> {
         let p = start.pose;
-        for (field, value) in [
-            ("pose.x", p.x),
-            ("pose.y", p.y),
-            ("pose.yaw", p.yaw),
-            ("velocity.v", start.velocity.v),
-            ("velocity.omega", start.velocity.omega),
-        ] {
-            if !value.is_finite() {
-                return Err(ForwardError::NonFiniteStart { field });
-            }
-        }
-        let t_f = controls.duration();
-        if !(t_f.is_finite() && t_f > 0.0) {
-            return Err(ForwardError::InvalidDuration { duration: t_f });
-        }
-        let n = match steps {
-            Some(n) => n.max(1),
-            None => self.step_count(terrain, controls)?,
-        };
+        let (t_f, n) = self.checked_steps(terrain, start, controls, steps)?;
         let np = controls.params().len();
         if np > MAX_PARAMS {
             return Err(ForwardError::DerivativesUnavailable {

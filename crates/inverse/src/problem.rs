@@ -251,68 +251,59 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
                     &self.attitudes,
                 )?
             }
-            None if matches!(self.source, JacobianSource::Sensitivity { .. })
-                && steps.is_none() =>
-            {
-                // A residual evaluation: simulate with tangents, so the Jacobian at this point
-                // (if the solver accepts it) is already known.
-                self.evaluations += 1;
-                self.set_sensitivity(None);
-                let jacobian = if record {
-                    self.recorded_p = None;
-                    self.attitudes_p = None;
-                    self.recorded.clear();
-                    self.attitudes.clear();
-                    let (buffer, attitudes) = (&mut self.recorded, &mut self.attitudes);
-                    let jacobian = self.sim.simulate_with_jacobian(
-                        self.terrain,
-                        self.start,
-                        &self.controls,
-                        Some(n),
-                        &mut |s| {
-                            buffer.push(*s);
-                            attitudes.push(Attitude::new(s.roll, s.pitch));
-                        },
-                    )?;
-                    self.recorded_p = Some(at);
-                    self.attitudes_p = Some(at);
-                    jacobian
-                } else {
-                    self.sim.simulate_terminal_jacobian(
-                        self.terrain,
-                        self.start,
-                        &self.controls,
-                        Some(n),
-                    )?
-                };
-                self.set_sensitivity(Some((at, jacobian)));
-                jacobian.state
-            }
             None => {
                 self.evaluations += 1;
+                // A residual evaluation with the sensitivity source simulates with tangents, so
+                // the Jacobian at this point (if the solver accepts it) is already known.
+                let tangents =
+                    matches!(self.source, JacobianSource::Sensitivity { .. }) && steps.is_none();
+                if tangents {
+                    self.set_sensitivity(None);
+                }
                 if record {
                     self.recorded_p = None;
                     self.attitudes_p = None;
                     self.recorded.clear();
                     self.attitudes.clear();
-                    let (buffer, attitudes) = (&mut self.recorded, &mut self.attitudes);
+                }
+                let (buffer, attitudes) = (&mut self.recorded, &mut self.attitudes);
+                let mut recording = |s: &VehicleState| {
+                    buffer.push(*s);
+                    attitudes.push(Attitude::new(s.roll, s.pitch));
+                };
+                let mut ignoring = |_: &VehicleState| {};
+                let sink: &mut dyn FnMut(&VehicleState) = if record {
+                    &mut recording
+                } else {
+                    &mut ignoring
+                };
+                let (state, jacobian) = if tangents {
+                    let j = self.sim.simulate_with_jacobian(
+                        self.terrain,
+                        self.start,
+                        &self.controls,
+                        Some(n),
+                        sink,
+                    )?;
+                    (j.state, Some(j))
+                } else {
                     let state = self.sim.simulate_with(
                         self.terrain,
                         self.start,
                         &self.controls,
                         Some(n),
-                        &mut |s| {
-                            buffer.push(*s);
-                            attitudes.push(Attitude::new(s.roll, s.pitch));
-                        },
+                        sink,
                     )?;
+                    (state, None)
+                };
+                if let Some(j) = jacobian {
+                    self.set_sensitivity(Some((at, j)));
+                }
+                if record {
                     self.recorded_p = Some(at);
                     self.attitudes_p = Some(at);
-                    state
-                } else {
-                    self.sim
-                        .simulate_terminal(self.terrain, self.start, &self.controls, Some(n))?
                 }
+                state
             }
         };
         let error = TerminalError::between(&state, self.start.pose, self.goal);
