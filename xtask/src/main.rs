@@ -13,13 +13,14 @@ cargo xtask <task>
 Tasks:
   test                 fmt check, clippy -D warnings (all targets), all tests, docs with -D warnings,
                        then the 3D view's browser test (headless Chromium; see `browser`), then the
-                       Python package: built into target/python-venv, pytest
+                       Python package: staged from the workspace build, pytest in target/python-venv,
+                       `maturin sdist` (the packaging metadata)
                        (ROUGHTRAJ_SKIP_PYTHON=1 skips that part; ROUGHTRAJ_PYTHON picks the interpreter)
   browser              only the browser test: build the demo's and a `roughtraj view` page and
                        drive them in headless Chromium (needs Debian's chromium and
                        `npm ci --prefix crates/view/web/test`; ROUGHTRAJ_SKIP_BROWSER=1 skips it
                        explicitly, never under CI)
-  python               the Python part of `test` alone (venv, maturin develop, pytest)
+  python               the Python part of `test` alone (venv, staged package, pytest, sdist)
   bench [FILTER]       run the criterion benchmarks (release), optionally filtered
   experiment [--quick] run the paper's experiments and write docs/results.md (release);
                        experiment integrators [TRIALS]: the integrator study (docs/models.md)
@@ -128,15 +129,38 @@ fn run(step: &str, program: &Path, args: &[&str], envs: &[(&str, &Path)]) -> Res
     }
 }
 
-/// The Python package: a virtual environment under target/, the extension built into it by
-/// `maturin develop --release` (what `pip install` builds; the dev profile would rebuild the
-/// dependencies anyway, as maturin builds this crate alone and so unifies other features), then
-/// pytest (which compares the package with the CLI binary that `cargo test` built).
+/// The workspace's debug artifacts that the browser and Python steps use: the CLI binary and
+/// the Python extension (a cdylib), built with the same feature set as `cargo test --workspace
+/// --all-targets` so that nothing is compiled twice. (`cargo run -p roughtraj-cli` or `maturin
+/// develop` select one package, which resolves other features and recompiles the dependency
+/// tree: 3 and 4.5 minutes on CI's 2 cores.)
+fn workspace_artifacts() -> Result<PathBuf, String> {
+    cargo(
+        "build",
+        &["build", "--quiet", "--workspace", "--all-targets"],
+        &[],
+    )?;
+    let target = target_dir()?;
+    Ok(target.join("debug"))
+}
+
+/// The target directory (`CARGO_TARGET_DIR` or the workspace's `target/`).
+fn target_dir() -> Result<PathBuf, String> {
+    Ok(std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or(workspace_root()?.join("target")))
+}
+
+/// The Python package: a virtual environment under target/ with the test tools, the package
+/// staged in `target/python-package` (its pure-Python part and the extension module that the
+/// workspace build made; `.cargo/config.toml` sets `PYO3_BUILD_EXTENSION_MODULE`, so that
+/// cdylib does not link libpython, as maturin's would not), pytest on it (comparing it with the
+/// CLI binary), and `maturin sdist`, which checks the packaging metadata (pyproject.toml, the
+/// crate's manifest) without compiling again. `pip install ./crates/python` builds the same
+/// crate with maturin in release.
 fn python() -> Result<(), String> {
     let root = workspace_root()?;
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target"));
+    let target = target_dir()?;
     let venv = target.join("python-venv");
     let bin = venv.join("bin");
     let python = bin.join("python");
@@ -164,37 +188,92 @@ fn python() -> Result<(), String> {
             &[],
         )?;
     }
-    // The CLI binary that `cargo test` built (pytest compares the package with it).
-    let cli = target.join("debug").join("roughtraj");
-    if !cli.exists() {
-        cargo("cli", &["build", "--quiet", "-p", "roughtraj-cli"], &[])?;
+    let debug = workspace_artifacts()?;
+    let cli = debug.join("roughtraj");
+    let staged = stage_python_package(&root, &target, &debug)?;
+    // The staged package must be the one imported (not one a `pip install` left in the venv).
+    let expected = staged.join("roughtraj").join("_roughtraj.abi3.so");
+    let probe = Command::new(&python)
+        .args([
+            "-c",
+            "import roughtraj._roughtraj as m, os; print(os.path.realpath(m.__file__))",
+        ])
+        .env("PYTHONPATH", &staged)
+        .output()
+        .map_err(|e| format!("python: could not start {}: {e}", python.display()))?;
+    let imported = String::from_utf8_lossy(&probe.stdout).trim().to_string();
+    let expected_real = std::fs::canonicalize(&expected)
+        .map_err(|e| format!("python: {}: {e}", expected.display()))?;
+    if !probe.status.success() || Path::new(&imported) != expected_real {
+        return Err(format!(
+            "python: `import roughtraj` loads {imported:?}, not the staged {}: {}",
+            expected_real.display(),
+            String::from_utf8_lossy(&probe.stderr).trim()
+        ));
     }
-    let manifest = root.join("crates/python/Cargo.toml");
-    let manifest = manifest.to_string_lossy().into_owned();
-    let envs = [
-        ("VIRTUAL_ENV", venv.as_path()),
-        ("CARGO_TARGET_DIR", target.as_path()),
-    ];
-    run(
-        "maturin develop",
-        &bin.join("maturin"),
-        &[
-            "develop",
-            "--quiet",
-            "--release",
-            "--manifest-path",
-            &manifest,
-        ],
-        &envs,
-    )?;
     let tests = root.join("crates/python/tests");
     let tests = tests.to_string_lossy().into_owned();
     run(
         "pytest",
         &python,
         &["-m", "pytest", "-q", "-p", "no:cacheprovider", &tests],
-        &[("ROUGHTRAJ_CLI", cli.as_path())],
+        &[("ROUGHTRAJ_CLI", cli.as_path()), ("PYTHONPATH", staged.as_path())],
+    )?;
+    let manifest = root.join("crates/python/Cargo.toml");
+    let manifest = manifest.to_string_lossy().into_owned();
+    let sdist = target.join("python-sdist");
+    let sdist_arg = sdist.to_string_lossy().into_owned();
+    run(
+        "maturin sdist",
+        &bin.join("maturin"),
+        &[
+            "sdist",
+            "--quiet",
+            "--manifest-path",
+            &manifest,
+            "--out",
+            &sdist_arg,
+        ],
+        &[("VIRTUAL_ENV", venv.as_path())],
     )
+}
+
+/// Copies the package's pure-Python files (crates/python/python/roughtraj, without a `.so` a
+/// `maturin develop` may have left there) and the workspace's extension module into
+/// `target/python-package/roughtraj`; returns `target/python-package`.
+fn stage_python_package(root: &Path, target: &Path, debug: &Path) -> Result<PathBuf, String> {
+    let source = root.join("crates/python/python/roughtraj");
+    let stage = target.join("python-package");
+    let package = stage.join("roughtraj");
+    if stage.exists() {
+        std::fs::remove_dir_all(&stage)
+            .map_err(|e| format!("python: cannot clear {}: {e}", stage.display()))?;
+    }
+    std::fs::create_dir_all(&package)
+        .map_err(|e| format!("python: cannot create {}: {e}", package.display()))?;
+    let entries = std::fs::read_dir(&source)
+        .map_err(|e| format!("python: cannot list {}: {e}", source.display()))?;
+    for entry in entries {
+        let path = entry
+            .map_err(|e| format!("python: cannot list {}: {e}", source.display()))?
+            .path();
+        let keep = path.is_file()
+            && path
+                .extension()
+                .is_some_and(|e| e == "py" || e == "pyi" || e == "typed");
+        if let (true, Some(name)) = (keep, path.file_name()) {
+            std::fs::copy(&path, package.join(name))
+                .map_err(|e| format!("python: cannot copy {}: {e}", path.display()))?;
+        }
+    }
+    let extension = debug.join("lib_roughtraj.so");
+    std::fs::copy(&extension, package.join("_roughtraj.abi3.so")).map_err(|e| {
+        format!(
+            "python: cannot copy the extension module {}: {e}",
+            extension.display()
+        )
+    })?;
+    Ok(stage)
 }
 
 fn bench(rest: &[String]) -> Result<(), String> {
@@ -257,19 +336,8 @@ fn browser() -> Result<(), String> {
     std::fs::create_dir_all(&out)
         .map_err(|e| format!("browser: cannot create {}: {e}", out.display()))?;
     let path = |p: &str| out.join(p).display().to_string();
-    let cli = |step: &str, args: &[&str]| {
-        let mut all = vec![
-            "run",
-            "-q",
-            "-p",
-            "roughtraj-cli",
-            "--bin",
-            "roughtraj",
-            "--",
-        ];
-        all.extend_from_slice(args);
-        cargo(step, &all, &[])
-    };
+    let roughtraj = workspace_artifacts()?.join("roughtraj");
+    let cli = |step: &str, args: &[&str]| run(step, &roughtraj, args, &[]);
     // The demo's page (plan --view's code path), and a page from `roughtraj view PLAN.json` of a
     // grid (bounded map) scenario.
     cli("browser: demo", &["demo", "--out-dir", &path("demo")])?;
