@@ -228,7 +228,6 @@ fn python() -> Result<(), String> {
         &bin.join("maturin"),
         &[
             "sdist",
-            "--quiet",
             "--manifest-path",
             &manifest,
             "--out",
