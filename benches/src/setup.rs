@@ -26,6 +26,10 @@ pub enum ExperimentError {
     /// The forward model rejected its set-up.
     #[error("forward model set-up failed: {0}")]
     Forward(#[from] ForwardError),
+    /// A settle of `experiment profile-settle` failed.
+    #[error("a settle of the profile failed: {0}")]
+    Settle(#[from] roughtraj_suspension::SettleError),
+
     /// A lattice or lookup-table spec was rejected.
     #[error("lattice: {0}")]
     Lattice(#[from] roughtraj_lattice::LatticeError),

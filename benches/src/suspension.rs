@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use roughtraj_suspension::{PlanarPose, SettleError};
 
-use crate::setup::rocky7_settler;
+use crate::setup::{ExperimentError, rocky7_settler};
 use crate::stats::Quantiles;
 use crate::sweep::rough_terrain;
 use roughtraj_testkit::SeededRng;
@@ -184,4 +184,95 @@ pub fn summarise(rho_m: f64, batches: &[&SettleBatch]) -> SettleSummary {
         warm_iterations: Quantiles::of(cat(|b| &b.warm_iterations)),
         failures,
     }
+}
+
+/// Which settle pattern [`profile`] repeats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SettlePattern {
+    /// No seed (best-fit-plane guess).
+    Cold,
+    /// Seeded by the configuration settled 2 cm behind along the heading (the bench
+    /// `suspension/rocky7_disc_warm_2cm`).
+    Warm,
+    /// A chain of settles 2.5 cm apart, each seeded by the previous one (the forward
+    /// simulator's pattern).
+    Chain,
+    /// `Settler::sensitivity` of a settled configuration.
+    Sensitivity,
+}
+
+/// Repeats `calls` settles of `pattern` with Rocky 7 (disc contact, default options) on the
+/// two-wave oracle terrain over 64 fixed poses in [−1.4, 1.4]² (as the criterion bench does),
+/// for instruction counting: run it under callgrind with two call counts and divide the
+/// difference, so the set-up cancels. Returns a hash of every result (z, roll, pitch, joints,
+/// residual, iterations) to check that a change leaves them bit for bit the same.
+///
+/// # Errors
+/// A settle that fails (none does on this terrain).
+pub fn profile(pattern: SettlePattern, calls: usize) -> Result<u64, ExperimentError> {
+    use roughtraj_suspension::{ContactModel, RockerBogie, SettleOptions, Settler};
+    let terrain = roughtraj_testkit::oracle_waves()?;
+    let mut rng = SeededRng::new(0x9E37_79B9_7F4A_7C15);
+    let poses: Vec<PlanarPose> = (0..64)
+        .map(|_| PlanarPose {
+            x: rng.uniform(-1.4, 1.4),
+            y: rng.uniform(-1.4, 1.4),
+            yaw: rng.uniform(-std::f64::consts::PI, std::f64::consts::PI),
+        })
+        .collect();
+    let mut settler = Settler::new(
+        RockerBogie::rocky7(),
+        ContactModel::Disc,
+        SettleOptions::default(),
+    );
+    let back = |p: &PlanarPose, d: f64| PlanarPose {
+        x: p.x - d * p.yaw.cos(),
+        y: p.y - d * p.yaw.sin(),
+        yaw: p.yaw,
+    };
+    let seeds = poses
+        .iter()
+        .map(|p| settler.settle(&terrain, back(p, 0.02), None, &[]))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut hash = 0xcbf2_9ce4_8422_2325_u64;
+    let mut fold = |v: f64| hash = (hash ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3);
+    let mix = |c: &roughtraj_suspension::Configuration, fold: &mut dyn FnMut(f64)| {
+        for v in [c.z, c.roll, c.pitch, c.max_residual, c.iterations as f64]
+            .into_iter()
+            .chain(c.joints().iter().copied())
+        {
+            fold(v);
+        }
+    };
+    let mut chain = seeds.first().cloned();
+    let mut chain_pose = poses.first().copied().unwrap_or(PlanarPose {
+        x: 0.0,
+        y: 0.0,
+        yaw: 0.0,
+    });
+    for k in 0..calls {
+        let i = k % poses.len();
+        match pattern {
+            SettlePattern::Cold => mix(&settler.settle(&terrain, poses[i], None, &[])?, &mut fold),
+            SettlePattern::Warm => mix(
+                &settler.settle(&terrain, poses[i], seeds.get(i), &[])?,
+                &mut fold,
+            ),
+            SettlePattern::Chain => {
+                if i == 0 {
+                    chain_pose = back(&poses[0], 0.0);
+                    chain = seeds.first().cloned();
+                }
+                chain_pose = back(&chain_pose, -0.025);
+                let c = settler.settle(&terrain, chain_pose, chain.as_ref(), &[])?;
+                mix(&c, &mut fold);
+                chain = Some(c);
+            }
+            SettlePattern::Sensitivity => {
+                let s = settler.sensitivity(&terrain, &seeds[i], &[])?;
+                fold(s.x.z + s.y.pitch + s.yaw.roll);
+            }
+        }
+    }
+    Ok(hash)
 }

@@ -1,13 +1,17 @@
 //! `cargo xtask experiment [--quick]`: runs the paper's experiments and writes `docs/results/`
 //! and `docs/results.md`. `experiment [--jacobian J] profile-crater [REPEATS] [VARIANT]` runs only the §6.1 crater solve
 //! (ideal actuators), for profilers such as callgrind; `experiment profile-planar
-//! [closed-form|simulated] [REPEATS]` solves only the 150-goal planar grid on one thread.
+//! [closed-form|simulated] [REPEATS]` solves only the 150-goal planar grid on one thread;
+//! `experiment profile-settle [N] [cold|warm|chain|sensitivity]` repeats N Rocky 7 settles of
+//! one pattern (for callgrind: run two N and divide the difference) and prints a hash of the
+//! results, which a speed change must leave as it is.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use roughtraj_benches::run::{self, Config};
 use roughtraj_benches::setup::{ActuatorVariant, ExperimentError};
+use roughtraj_benches::suspension::SettlePattern;
 use roughtraj_inverse::JacobianStrategy;
 
 fn parse<T: std::str::FromStr>(flag: &str, value: Option<String>) -> Result<T, ExperimentError> {
@@ -85,6 +89,22 @@ fn main_inner() -> Result<(), ExperimentError> {
                     r.final_error_m,
                     1e3 * r.time_s.median
                 );
+                return Ok(());
+            }
+            "profile-settle" => {
+                // For callgrind: N settles of one pattern (cold | warm | chain | sensitivity).
+                let (mut calls, mut pattern) = (1000, SettlePattern::Warm);
+                for a in args.by_ref() {
+                    match a.as_str() {
+                        "cold" => pattern = SettlePattern::Cold,
+                        "warm" => pattern = SettlePattern::Warm,
+                        "chain" => pattern = SettlePattern::Chain,
+                        "sensitivity" => pattern = SettlePattern::Sensitivity,
+                        r => calls = parse("profile-settle", Some(r.to_string()))?,
+                    }
+                }
+                let hash = roughtraj_benches::suspension::profile(pattern, calls)?;
+                println!("settle {pattern:?} x {calls}: result hash {hash:016x}");
                 return Ok(());
             }
             "strategies" => {

@@ -100,6 +100,7 @@ pub mod hazard;
 mod rigid;
 mod rocker_bogie;
 mod settle;
+mod square;
 mod suspension;
 
 pub use roughtraj_terrain as terrain;

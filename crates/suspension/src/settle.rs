@@ -11,6 +11,7 @@ use crate::contact::{
     self, Contact, ContactFailure, ContactModel, RimStart, TangentPlane, wrap_angle,
 };
 use crate::error::{SettleError, StopReason};
+use crate::square::{self, SquareLu};
 use crate::suspension::{Suspension, WheelFrame, rot_x, rot_y, rot_z};
 use crate::{Configuration, MAX_JOINTS, MAX_WHEELS, PlanarPose, WheelContact};
 
@@ -655,6 +656,32 @@ fn state_from_params(p: &[f64]) -> SuspensionState {
     s
 }
 
+impl square::SquareSystem for ContactProblem<'_> {
+    type Error = EvalFailure;
+
+    fn residuals(
+        &mut self,
+        p: &[f64; MAX_UNKNOWNS],
+        r: &mut [f64; MAX_UNKNOWNS],
+    ) -> Result<(), EvalFailure> {
+        // Entries beyond the unknowns are zero (the solver never moves them).
+        let state = state_from_params(p);
+        self.evaluate_state(&state)?;
+        for (r, w) in r
+            .iter_mut()
+            .zip(self.work.wheels.iter())
+            .take(self.work.rows)
+        {
+            *r = w.contact.residual;
+        }
+        Ok(())
+    }
+
+    fn jacobian_row(&self, i: usize) -> [f64; MAX_UNKNOWNS] {
+        self.work.jacobian_row(i)
+    }
+}
+
 impl Problem for ContactProblem<'_> {
     type Error = EvalFailure;
 
@@ -722,9 +749,6 @@ impl Problem for ContactProblem<'_> {
 #[derive(Debug)]
 enum Engine {
     F3x3(FixedSolver<3, 3>),
-    F3x4(FixedSolver<3, 4>),
-    F3x5(FixedSolver<3, 5>),
-    F3x6(FixedSolver<3, 6>),
     F4x4(FixedSolver<4, 4>),
     F5x5(FixedSolver<5, 5>),
     F6x6(FixedSolver<6, 6>),
@@ -750,9 +774,6 @@ impl Engine {
         so.step_tolerance = 1e-14;
         Some(match (n, m) {
             (3, 3) => Engine::F3x3(FixedSolver::new(&so).ok()?),
-            (3, 4) => Engine::F3x4(FixedSolver::new(&so).ok()?),
-            (3, 5) => Engine::F3x5(FixedSolver::new(&so).ok()?),
-            (3, 6) => Engine::F3x6(FixedSolver::new(&so).ok()?),
             (4, 4) => Engine::F4x4(FixedSolver::new(&so).ok()?),
             (5, 5) => Engine::F5x5(FixedSolver::new(&so).ok()?),
             (6, 6) => Engine::F6x6(FixedSolver::new(&so).ok()?),
@@ -776,9 +797,6 @@ impl Engine {
         }
         match self {
             Engine::F3x3(s) => fixed!(s, 3),
-            Engine::F3x4(s) => fixed!(s, 3),
-            Engine::F3x5(s) => fixed!(s, 3),
-            Engine::F3x6(s) => fixed!(s, 3),
             Engine::F4x4(s) => fixed!(s, 4),
             Engine::F5x5(s) => fixed!(s, 5),
             Engine::F6x6(s) => fixed!(s, 6),
@@ -803,13 +821,16 @@ pub struct Settler<S: Suspension> {
     suspension: S,
     contact: ContactModel,
     options: SettleOptions,
-    engine: Option<Engine>,
+    /// LU factors of the plain system's last Newton step (see [`square`]).
+    lu: SquareLu,
     /// Engines for the square reduced systems of active sets with lifted wheels or locked
     /// joints, by size (built on first use: each allocates at most once per settler).
     square_engines: Vec<(usize, Engine)>,
     /// Where the weight that chooses between feasible active sets acts, body frame, m (`None`:
     /// the centroid of the wheel centres at zero coordinates).
     load_point_m: Option<Vector3<f64>>,
+    /// The default load point (see [`load_point_m`](Self::load_point_m)).
+    centroid_m: Vector3<f64>,
     last_evaluations: usize,
     last_set_changes: usize,
     work: Workspace,
@@ -827,11 +848,13 @@ impl<S: Suspension> Settler<S> {
     /// A settler for `suspension` with the given contact model and options. Invalid options or
     /// an unusable suspension are reported by [`settle`](Self::settle).
     pub fn new(suspension: S, contact: ContactModel, options: SettleOptions) -> Self {
+        let centroid_m = Self::centroid(&suspension);
         let mut s = Self {
+            centroid_m,
             suspension,
             contact,
             options,
-            engine: None,
+            lu: SquareLu::new(),
             square_engines: Vec::new(),
             load_point_m: None,
             last_evaluations: 0,
@@ -844,14 +867,7 @@ impl<S: Suspension> Settler<S> {
 
     fn rebuild(&mut self) {
         self.square_engines.clear();
-        self.engine = match self.validate() {
-            Ok(()) => Engine::build(
-                3 + self.suspension.coordinate_count(),
-                self.suspension.wheel_count(),
-                &self.options,
-            ),
-            Err(_) => None,
-        };
+        self.lu.invalidate();
     }
 
     /// The suspension.
@@ -873,18 +889,20 @@ impl<S: Suspension> Settler<S> {
     /// choices lower (see [`settle`](Self::settle)). By default the centroid of the wheel
     /// centres at zero joint angles; give the centre of mass when it is known.
     pub fn load_point_m(&self) -> Vector3<f64> {
-        self.load_point_m.unwrap_or_else(|| {
-            let mut frames = [WheelFrame::ZERO; MAX_WHEELS];
-            self.suspension
-                .wheel_frames(&[0.0; MAX_JOINTS], &[0.0; MAX_WHEELS], &mut frames);
-            let n = self.suspension.wheel_count().clamp(1, MAX_WHEELS);
-            frames
-                .iter()
-                .take(n)
-                .map(|f| f.centre_m)
-                .sum::<Vector3<f64>>()
-                / n as f64
-        })
+        self.load_point_m.unwrap_or(self.centroid_m)
+    }
+
+    /// The centroid of the wheel centres at zero joint angles, body frame, m.
+    fn centroid(suspension: &S) -> Vector3<f64> {
+        let mut frames = [WheelFrame::ZERO; MAX_WHEELS];
+        suspension.wheel_frames(&[0.0; MAX_JOINTS], &[0.0; MAX_WHEELS], &mut frames);
+        let n = suspension.wheel_count().clamp(1, MAX_WHEELS);
+        frames
+            .iter()
+            .take(n)
+            .map(|f| f.centre_m)
+            .sum::<Vector3<f64>>()
+            / n as f64
     }
 
     /// Sets the load point (see [`load_point_m`](Self::load_point_m)), body frame, m; the
@@ -1277,6 +1295,17 @@ impl<S: Suspension> Settler<S> {
             }
             let configuration = self.configuration(&pose, &final_state, iterations, &set);
             let Some(entering) = self.violation(&configuration, &set) else {
+                // Every gap ≥ 0 and every joint within its limits; now the other half of the
+                // complementarity: no touching wheel may pull on the ground (nor a stop on its
+                // joint). A negative reaction releases that constraint, and the first margin
+                // the released motion closes takes its place.
+                if changes < MAX_ACTIVE_SET_CHANGES
+                    && let Some((leaving, entering)) = self.pulling(&set, &configuration, cols)
+                {
+                    set = set.without(leaving).with(entering);
+                    changes += 1;
+                    continue;
+                }
                 self.last_set_changes = changes;
                 return Ok(configuration);
             };
@@ -1344,29 +1373,6 @@ impl<S: Suspension> Settler<S> {
                     })?,
             )
         };
-        let engine = match &reduction {
-            None => self.engine.as_mut(),
-            Some(r) => {
-                let size = r.free_count();
-                let index = match self.square_engines.iter().position(|(n, _)| *n == size) {
-                    Some(i) => Some(i),
-                    None => Engine::build(size, size, &self.options).map(|e| {
-                        self.square_engines.push((size, e));
-                        self.square_engines.len() - 1
-                    }),
-                };
-                index
-                    .and_then(|i| self.square_engines.get_mut(i))
-                    .map(|(_, e)| e)
-            }
-        };
-        let Some(engine) = engine else {
-            return Err(SettleError::InvalidOptions {
-                field: "tolerance_m",
-                value: self.options.tolerance_m,
-                hint: "the Newton solver rejected the options; give positive finite tolerances",
-            });
-        };
         let mut problem = ContactProblem {
             suspension: &self.suspension,
             terrain,
@@ -1377,40 +1383,83 @@ impl<S: Suspension> Settler<S> {
             work: &mut self.work,
             reduction: reduction.as_ref(),
         };
-        let outcome = match &reduction {
-            None => engine.solve(&mut problem, params),
+        let (termination, iterations, evaluations) = match &reduction {
+            None => {
+                // The plain square system: the settle's own Newton iteration, which keeps the
+                // last step's LU factors for the contact reactions.
+                let mut max_step = [0.5; MAX_UNKNOWNS];
+                max_step[0] = 0.25;
+                let settings = square::Settings {
+                    n: cols,
+                    tolerance: self.options.tolerance_m,
+                    max_iterations: self.options.max_iterations,
+                    max_backtracks: self.options.max_step_halvings,
+                    max_step,
+                };
+                self.lu.invalidate();
+                match square::solve(&mut problem, &settings, params, &mut self.lu) {
+                    Ok(o) => (o.termination, o.iterations, o.evaluations),
+                    Err(square::Start::Failed(f)) => return Err(self.failure(f)),
+                    Err(square::Start::NonFinite(value)) => {
+                        return Err(SettleError::NonFinite {
+                            what: "initial guess",
+                            value,
+                        });
+                    }
+                }
+            }
             Some(r) => {
+                self.lu.invalidate();
+                let size = r.free_count();
+                let index = match self.square_engines.iter().position(|(n, _)| *n == size) {
+                    Some(i) => Some(i),
+                    None => Engine::build(size, size, &self.options).map(|e| {
+                        self.square_engines.push((size, e));
+                        self.square_engines.len() - 1
+                    }),
+                };
+                let Some(engine) = index
+                    .and_then(|i| self.square_engines.get_mut(i))
+                    .map(|(_, e)| e)
+                else {
+                    return Err(SettleError::InvalidOptions {
+                        field: "tolerance_m",
+                        value: self.options.tolerance_m,
+                        hint: "the Newton solver rejected the options; give positive finite tolerances",
+                    });
+                };
                 let mut p = r.reduce(params);
                 let outcome = engine.solve(&mut problem, &mut p);
                 *params = r.full(&p);
-                outcome
+                match outcome {
+                    Some(Ok(report)) => (
+                        report.termination,
+                        report.iterations,
+                        report.residual_evaluations,
+                    ),
+                    Some(Err(SolveError::InitialEvaluation(f))) => return Err(self.failure(f)),
+                    Some(Err(SolveError::Jacobian { source, .. })) => {
+                        return Err(self.failure(source));
+                    }
+                    Some(Err(SolveError::NonFiniteInitialPoint { value, .. })) => {
+                        return Err(SettleError::NonFinite {
+                            what: "initial guess",
+                            value,
+                        });
+                    }
+                    Some(Err(_)) | None => {
+                        return Err(SettleError::InvalidSuspension {
+                            reason: "the suspension's sizes changed after the settler was built; build a new Settler",
+                        });
+                    }
+                }
             }
         };
         let final_state = state_from_params(params.get(..cols).unwrap_or(&[]));
-        let reevaluated = match &outcome {
-            // The engine returns the best iterate, which is the last evaluated point on
-            // convergence; otherwise evaluate it again to report its contacts.
-            Some(Ok(report)) if report.termination != Termination::Converged => {
-                Some(problem.evaluate_state(&final_state))
-            }
-            _ => None,
-        };
-        let report = match outcome {
-            Some(Ok(report)) => report,
-            Some(Err(SolveError::InitialEvaluation(f))) => return Err(self.failure(f)),
-            Some(Err(SolveError::Jacobian { source, .. })) => return Err(self.failure(source)),
-            Some(Err(SolveError::NonFiniteInitialPoint { value, .. })) => {
-                return Err(SettleError::NonFinite {
-                    what: "initial guess",
-                    value,
-                });
-            }
-            Some(Err(_)) | None => {
-                return Err(SettleError::InvalidSuspension {
-                    reason: "the suspension's sizes changed after the settler was built; build a new Settler",
-                });
-            }
-        };
+        // On convergence the best iterate is the last evaluated point; otherwise evaluate it
+        // again to report its contacts.
+        let reevaluated =
+            (termination != Termination::Converged).then(|| problem.evaluate_state(&final_state));
         if let Some(Err(f)) = reevaluated {
             return Err(self.failure(f));
         }
@@ -1418,10 +1467,10 @@ impl<S: Suspension> Settler<S> {
         let unknowns = reduction.as_ref().map_or(cols, |r| r.free_count());
         let least_squares_minimum = equations > unknowns
             && matches!(
-                report.termination,
+                termination,
                 Termination::LocalMinimum | Termination::Stalled
             );
-        let reason = match report.termination {
+        let reason = match termination {
             Termination::Converged => None,
             _ if least_squares_minimum => None,
             Termination::IterationLimit => Some(StopReason::MaxIterations),
@@ -1434,8 +1483,8 @@ impl<S: Suspension> Settler<S> {
         };
         Ok(SetOutcome {
             state: final_state,
-            iterations: report.iterations,
-            evaluations: report.residual_evaluations + usize::from(reevaluated.is_some()),
+            iterations,
+            evaluations: evaluations + usize::from(reevaluated.is_some()),
             reason,
         })
     }
@@ -1531,6 +1580,166 @@ impl<S: Suspension> Settler<S> {
             }
         }
         worst.1
+    }
+
+    /// The quasi-static reactions of `set`'s constraints at the workspace's last evaluation:
+    /// the multipliers λ of `∇z_load = Σ λ_c ∇margin_c` (the weight, acting at the load point,
+    /// balanced by the contacts' normal forces and the stops' torques; λ ≥ 0 pushes). The plain
+    /// system reuses the LU factors of its last Newton step (a Jacobian a micrometre from the
+    /// solution: the multipliers are good to ~1e-6 relative, plenty for their signs); other
+    /// sets form the gradients. `None` for a set that is not square or singular.
+    fn reactions(
+        &self,
+        set: &ActiveSet,
+        cols: usize,
+    ) -> Option<([Constraint; MAX_UNKNOWNS], [f64; MAX_UNKNOWNS])> {
+        let mut active = [Constraint::Contact(0); MAX_UNKNOWNS];
+        let mut count = 0;
+        for c in set.constraints() {
+            *active.get_mut(count)? = c;
+            count += 1;
+        }
+        if count != cols {
+            return None;
+        }
+        let arm = self.work.rotation * self.load_point_m();
+        let mut load = [0.0; MAX_UNKNOWNS];
+        load[0] = 1.0;
+        load[1] = self.work.roll_axis.cross(&arm).z;
+        load[2] = self.work.pitch_axis.cross(&arm).z;
+        let plain = active
+            .iter()
+            .take(count)
+            .enumerate()
+            .all(|(i, c)| *c == Constraint::Contact(i));
+        if plain && self.lu.solve_transposed(&mut load) {
+            return Some((active, load));
+        }
+        // Gᵀ λ = ∇z_load, G's rows the constraints' margin gradients.
+        let mut a = [[0.0; MAX_UNKNOWNS]; MAX_UNKNOWNS];
+        let mut b = [[0.0; SENSITIVITY_INPUTS]; MAX_UNKNOWNS];
+        for (c, con) in active.iter().enumerate().take(count) {
+            let g = self.margin_gradient(*con);
+            for (r, v) in g.iter().enumerate().take(cols) {
+                a[r][c] = *v;
+            }
+        }
+        for (row, v) in b.iter_mut().zip(&load).take(cols) {
+            row[0] = *v;
+        }
+        if !solve_in_place(&mut a, &mut b, cols, 1) {
+            return None;
+        }
+        let mut lambda = [0.0; MAX_UNKNOWNS];
+        for (l, row) in lambda.iter_mut().zip(&b).take(cols) {
+            *l = row[0];
+        }
+        Some((active, lambda))
+    }
+
+    /// The dual step of the active set: the constraint of `set` with the most negative
+    /// reaction (below −1e-6 of the largest), and the inactive one that the motion releasing it
+    /// (its margin opening, every other active margin held) closes first — a lifted wheel
+    /// coming down, a free joint reaching a stop. `None` when every reaction pushes, or when the
+    /// released motion closes no margin (no other equilibrium nearby: the vehicle would tip
+    /// over; the set is kept, and the hazards' stability margin reports it).
+    fn pulling(
+        &self,
+        set: &ActiveSet,
+        configuration: &Configuration,
+        cols: usize,
+    ) -> Option<(Constraint, Constraint)> {
+        if self.lu.is_factored() && *set == ActiveSet::all_contacts(self.work.rows) {
+            // The plain system (its set has no inactive constraint but the joint limits): a
+            // cheap first look at the reactions' signs, with the last step's factors.
+            let arm = self.work.rotation * self.load_point_m();
+            let mut load = [0.0; MAX_UNKNOWNS];
+            load[0] = 1.0;
+            load[1] = self.work.roll_axis.cross(&arm).z;
+            load[2] = self.work.pitch_axis.cross(&arm).z;
+            if self.lu.solve_transposed(&mut load) {
+                let largest = load.iter().fold(0.0_f64, |m, l| m.max(l.abs()));
+                if load.iter().all(|l| *l >= -1e-6 * largest) {
+                    return None;
+                }
+            }
+        }
+        let (active, lambda) = self.reactions(set, cols)?;
+        let largest = lambda
+            .iter()
+            .take(cols)
+            .fold(0.0_f64, |m, l| m.max(l.abs()));
+        let (mut worst, mut leaving) = (-1e-6 * largest, None);
+        for (k, l) in lambda.iter().enumerate().take(cols) {
+            if *l < worst {
+                worst = *l;
+                leaving = Some(k);
+            }
+        }
+        let leaving = leaving?;
+        // The released motion d: G d = e_leaving.
+        let mut a = [[0.0; MAX_UNKNOWNS]; MAX_UNKNOWNS];
+        let mut b = [[0.0; SENSITIVITY_INPUTS]; MAX_UNKNOWNS];
+        for (c, con) in active.iter().enumerate().take(cols) {
+            if let Some(row) = a.get_mut(c) {
+                *row = self.margin_gradient(*con);
+            }
+        }
+        if let Some(row) = b.get_mut(leaving) {
+            row[0] = 1.0;
+        }
+        if !solve_in_place(&mut a, &mut b, cols, 1) {
+            return None;
+        }
+        let mut d = [0.0; MAX_UNKNOWNS];
+        for (v, row) in d.iter_mut().zip(&b).take(cols) {
+            *v = row[0];
+        }
+        let rate = |g: &[f64; MAX_UNKNOWNS]| -> f64 {
+            g.iter().zip(&d).take(cols).map(|(g, d)| g * d).sum()
+        };
+        // First margin to close along d (the primal ratio test, linearised).
+        let mut first: Option<(f64, Constraint)> = None;
+        let mut consider = |margin: f64, r: f64, c: Constraint| {
+            if r < -1e-12 {
+                let t = margin.max(0.0) / -r;
+                if first.is_none_or(|(best, _)| t < best) {
+                    first = Some((t, c));
+                }
+            }
+        };
+        for i in 0..self.work.rows {
+            if !set.touches(i) {
+                let gap = self.work.wheels.get(i).map_or(0.0, |w| w.contact.residual);
+                consider(
+                    gap,
+                    rate(&self.work.jacobian_row(i)),
+                    Constraint::Contact(i),
+                );
+            }
+        }
+        if self.options.check_joint_limits {
+            for (k, (limit, angle)) in self
+                .suspension
+                .joint_limits()
+                .iter()
+                .zip(configuration.joints())
+                .enumerate()
+            {
+                if set.lock(k).is_some() {
+                    continue;
+                }
+                for (margin, upper) in [
+                    (limit.max_rad - angle, true),
+                    (angle - limit.min_rad, false),
+                ] {
+                    let c = Constraint::Lock { joint: k, upper };
+                    consider(margin, rate(&self.margin_gradient(c)), c);
+                }
+            }
+        }
+        let (_, entering) = first?;
+        Some((*active.get(leaving)?, entering))
     }
 
     /// Gradient of constraint `c`'s margin (a wheel's gap, a joint's distance to its limit)

@@ -388,6 +388,56 @@ fn a_rigid_rectangle_on_a_twisted_surface_rests_on_its_high_diagonal_and_the_whe
     }
 }
 
+#[test]
+fn a_wheel_that_would_pull_on_the_ground_is_released_and_the_chassis_rolls_onto_the_other_triangle()
+{
+    // The rectangle of the test above on the same twisted plane. Both triangles of the high
+    // diagonal (lr, rf) rest with the fourth wheel above the surface, so no gap is ever
+    // negative: only the reactions tell them apart. With the weight ahead and left of that
+    // diagonal, at (0.3, 0.2) m, the chassis rests on lf, lr, rf (rr hangs). That configuration,
+    // given as the seed of a settle whose weight is at the reference point (right of the
+    // diagonal, as above: lr, rf, rr carry it), keeps its set unless the settle sees that lf
+    // would have to pull the chassis down: λ_lf < 0 releases lf, and rr, whose gap the released
+    // motion closes, takes its place.
+    let terrain = Saddle45 { k: -0.5 };
+    let chassis = RigidChassis::new(&[
+        ("lf", Vector3::new(0.4, 0.25, 0.0), 0.1),
+        ("lr", Vector3::new(-0.2, 0.25, 0.0), 0.1),
+        ("rf", Vector3::new(0.4, -0.25, 0.0), 0.1),
+        ("rr", Vector3::new(-0.2, -0.25, 0.0), 0.1),
+    ])
+    .unwrap();
+    for model in [ContactModel::Vertical, ContactModel::Disc] {
+        let mut left = Settler::new(chassis.clone(), model, SettleOptions::default());
+        left.set_load_point_m(Vector3::new(0.3, 0.2, 0.0)).unwrap();
+        let seed = left
+            .settle(&terrain, PlanarPose::default(), None, &[])
+            .unwrap();
+        let touching = |c: &roughtraj_suspension::Configuration| {
+            (0..4).map(|i| c.wheel_in_contact(i)).collect::<Vec<_>>()
+        };
+        assert_eq!(touching(&seed), [true, true, true, false], "{model:?}");
+        assert!(seed.wheel_gap_m(3) > 0.01, "{model:?}: rr hangs");
+
+        let mut centred = Settler::new(chassis.clone(), model, SettleOptions::default());
+        centred.set_load_point_m(Vector3::zeros()).unwrap();
+        let c = centred
+            .settle(&terrain, PlanarPose::default(), Some(&seed), &[])
+            .unwrap();
+        assert_eq!(touching(&c), [false, true, true, true], "{model:?}: {c:?}");
+        assert_eq!(centred.last_set_changes(), 1, "{model:?}");
+        assert!(c.wheel_gap_m(0) > 0.01, "{model:?}: lf hangs");
+        assert!(c.max_residual <= 1e-9);
+        // The same answer as the cold settle with that weight.
+        let cold = centred
+            .settle(&terrain, PlanarPose::default(), None, &[])
+            .unwrap();
+        assert_eq!(touching(&cold), touching(&c));
+        assert!((cold.z - c.z).abs() < 1e-9 && (cold.roll - c.roll).abs() < 1e-9);
+        assert!((cold.pitch - c.pitch).abs() < 1e-9);
+    }
+}
+
 /// The twisted plane `h = k·x·y` (a saddle turned by 45°).
 #[derive(Debug, Clone, Copy)]
 struct Saddle45 {
