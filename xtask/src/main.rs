@@ -369,13 +369,26 @@ fn browser() -> Result<(), String> {
     }
 }
 
-/// The workspace root (xtask's manifest directory's parent).
+/// The workspace root, as cargo sees it from the current directory (`cargo locate-project
+/// --workspace`): not xtask's compile-time manifest directory, which a target directory copied
+/// from another checkout (a git worktree seeded with main's build) would still point at.
 fn workspace_root() -> Result<std::path::PathBuf, String> {
-    let manifest = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let out = Command::new(&cargo)
+        .args(["locate-project", "--workspace", "--message-format", "plain"])
+        .output()
+        .map_err(|e| format!("xtask: could not start cargo locate-project: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "xtask: cargo locate-project failed: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    let manifest = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
     manifest
         .parent()
-        .map(std::path::Path::to_path_buf)
-        .ok_or_else(|| "xtask: its manifest directory has no parent".to_string())
+        .map(Path::to_path_buf)
+        .ok_or_else(|| format!("xtask: {} has no parent", manifest.display()))
 }
 
 /// The fuzz targets: the file stems of fuzz/fuzz_targets/*.rs.
