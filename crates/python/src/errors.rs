@@ -6,6 +6,10 @@
 //!   off the map, no initial guess, ...).
 //! - `NotConvergedError(RoughtrajPlanError)`: the solve ran but missed a tolerance; its `plan`
 //!   attribute is the best iterate (a `Plan`, with `converged == False`).
+//! - `HazardError(RoughtrajPlanError)`: `reject_hazards` refused a converged plan that violates
+//!   the vehicle's hazard limits; its attributes name the first offending sample (`sample`,
+//!   `t_s`, `x_m`, `y_m`, `measure`, `value`, `limit`), every `violation`, and the `plan`.
+//! - `LatticeError(RoughtrajInputError)`: a lattice or lookup-table spec that cannot be built.
 
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -27,4 +31,16 @@ create_exception!(
     NotConvergedError,
     RoughtrajPlanError,
     "The solve did not reach every tolerance. `err.plan` is the best iterate (a Plan with converged == False)."
+);
+create_exception!(
+    _roughtraj,
+    HazardError,
+    RoughtrajPlanError,
+    "`reject_hazards` refused a plan that violates the vehicle's hazard limits (or whose hazards cannot be evaluated). `err.sample`, `err.t_s`, `err.x_m`, `err.y_m`, `err.measure`, `err.value`, `err.limit` name the first violating sample along the trajectory (None when the hazards could not be evaluated); `err.violations` lists every violated limit; `err.plan` is the refused plan."
+);
+create_exception!(
+    _roughtraj,
+    LatticeError,
+    RoughtrajInputError,
+    "A lattice or lookup-table spec that cannot be built or solved (a bad field, a heading without a feasible primitive, a failed symmetry check, mismatched shard files). The message says what to change."
 );

@@ -10,8 +10,13 @@
 //! - `Vehicle.preset("rocky7", **fields)`, `Vehicle.from_file(path)`;
 //! - `Planner(terrain, vehicle, **options).plan(start, goal) -> Plan`, `.plan_many(...)`;
 //! - `settle(terrain, vehicle, poses)`;
+//! - `LatticeProblem.from_file(path)` / `.from_spec(dict)` → `.run(shard=None)` (a
+//!   `LatticeResult`: Nav2 / SBPL / CSV / JSON text, primitives as numpy columns), `.merge`,
+//!   `.lookup_table()`;
 //! - exceptions `RoughtrajInputError(ValueError)`, `RoughtrajPlanError(RuntimeError)`,
-//!   `NotConvergedError(RoughtrajPlanError)` with the best plan as `err.plan`.
+//!   `NotConvergedError(RoughtrajPlanError)` with the best plan as `err.plan`,
+//!   `HazardError(RoughtrajPlanError)` (a plan refused by `reject_hazards`, with the offending
+//!   sample), `LatticeError(RoughtrajInputError)`.
 //!
 //! Batch calls release the GIL and run on rayon; every solve is independent of the others, so
 //! results are bit-identical whatever the thread count or the split of a batch (which is what
@@ -32,6 +37,7 @@
 
 mod convert;
 mod errors;
+mod lattice;
 mod parallel;
 mod planner;
 mod settle;
@@ -51,6 +57,9 @@ fn _roughtraj(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<planner::PyPlanBatch>()?;
     m.add_class::<planner::PyScenario>()?;
     m.add_class::<settle::PySettleBatch>()?;
+    m.add_class::<lattice::PyLatticeProblem>()?;
+    m.add_class::<lattice::PyLatticeResult>()?;
+    m.add_class::<lattice::PyLookupTable>()?;
     m.add_function(wrap_pyfunction!(settle::settle, m)?)?;
     m.add(
         "RoughtrajInputError",
@@ -64,6 +73,8 @@ fn _roughtraj(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "NotConvergedError",
         py.get_type::<errors::NotConvergedError>(),
     )?;
+    m.add("HazardError", py.get_type::<errors::HazardError>())?;
+    m.add("LatticeError", py.get_type::<errors::LatticeError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -6,18 +6,20 @@ use std::time::Instant;
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+use roughtraj::HazardReport;
 use roughtraj::forward::Trajectory;
+use roughtraj::hazards::{self, HazardMeasure};
 use roughtraj::inverse::{Component, GeneratorOptions, Goal, InverseError};
 use roughtraj::suspension::{PlanarPose, SettleError};
 use roughtraj::terrain::TerrainSpec;
 use roughtraj::{Scenario, Start};
-use roughtraj_cli::plan::{PlanRun, describe_domain};
+use roughtraj_cli::plan::{PlanReport, PlanRun, describe_domain};
 use roughtraj_cli::table;
 
 use crate::convert::{
     from_py, input_error, plan_error, real_array, require_finite, to_py, vec_to_numpy,
 };
-use crate::errors::NotConvergedError;
+use crate::errors::{HazardError, NotConvergedError};
 use crate::parallel::map_items;
 use crate::terrain::{PyTerrain, Recipe};
 use crate::vehicle::PyVehicle;
@@ -46,6 +48,88 @@ impl Failure {
     }
 }
 
+/// The first violating sample of a plan refused by `reject_hazards` (the fields of
+/// `roughtraj::HazardRejection`); all None when the hazards could not be evaluated.
+#[derive(Debug, Clone, Default)]
+struct Rejection {
+    sample: Option<usize>,
+    t_s: Option<f64>,
+    x_m: Option<f64>,
+    y_m: Option<f64>,
+    measure: Option<&'static str>,
+    value: Option<f64>,
+    limit: Option<f64>,
+}
+
+/// One solved problem: the run, its report and hazards (computed once, in the worker thread,
+/// outside the GIL), and the `reject_hazards` verdict.
+#[derive(Debug)]
+struct Solved {
+    run: PlanRun,
+    report: PlanReport,
+    /// The hazards along the trajectory (None for a flat-ground trajectory or when they could
+    /// not be evaluated; the report's `hazards_error` says why).
+    hazards: Option<HazardReport>,
+    /// Set when `reject_hazards` refused the plan (`run.failure` holds the message).
+    rejection: Option<Rejection>,
+}
+
+impl Solved {
+    /// Evaluates the hazards of `run`, applies `[solver] reject_hazards` as the CLI does (a
+    /// violating or uncheckable converged plan gets the rejection's message as its failure),
+    /// and builds the report.
+    fn new(mut run: PlanRun) -> Self {
+        let evaluated = run.hazards();
+        let mut rejection = None;
+        if run.scenario.solver.reject_hazards && run.failure.is_none() {
+            match &evaluated {
+                None => {}
+                Some(Err(e)) => {
+                    run.failure = Some(format!(
+                        "the hazards of the plan cannot be evaluated ({e}), and `reject_hazards` refuses a plan it cannot check"
+                    ));
+                    rejection = Some(Rejection::default());
+                }
+                Some(Ok(report)) => {
+                    if report.first_violation().is_some()
+                        && let Err(r) =
+                            hazards::reject_violations(run.solution.clone(), report.clone())
+                    {
+                        run.failure = Some(r.to_string());
+                        rejection = Some(Rejection {
+                            sample: Some(r.sample),
+                            t_s: Some(r.t_s),
+                            x_m: Some(r.x_m),
+                            y_m: Some(r.y_m),
+                            measure: Some(r.measure.name()),
+                            value: Some(r.value),
+                            limit: Some(r.limit),
+                        });
+                    }
+                }
+            }
+        }
+        let report = run.report();
+        Self {
+            run,
+            report,
+            hazards: evaluated.and_then(Result::ok),
+            rejection,
+        }
+    }
+
+    /// The batch status: `converged`, `rejected` (by `reject_hazards`) or `not_converged`.
+    fn status(&self) -> &'static str {
+        if self.rejection.is_some() {
+            "rejected"
+        } else if self.run.converged() {
+            "converged"
+        } else {
+            "not_converged"
+        }
+    }
+}
+
 /// The planner of one thread: the facade's planner plus what a report needs.
 #[derive(Debug, Clone)]
 struct Worker {
@@ -57,8 +141,9 @@ struct Worker {
 
 impl Worker {
     /// Plans one problem (checking first that the start and goal are on the map, as the CLI
-    /// does); a non-converged solve is a run with `failure` set.
-    fn solve(&mut self, row: &[f64; 5], goal_row: &[f64; 5]) -> Result<PlanRun, Failure> {
+    /// does) and evaluates its hazards; a non-converged or hazard-refused solve is a run with
+    /// `failure` set.
+    fn solve(&mut self, row: &[f64; 5], goal_row: &[f64; 5]) -> Result<Solved, Failure> {
         let start = Start {
             x: row[0],
             y: row[1],
@@ -97,7 +182,7 @@ impl Worker {
                 }
             }
         };
-        Ok(PlanRun {
+        Ok(Solved::new(PlanRun {
             source: PathBuf::from("<python>"),
             scenario: Scenario {
                 terrain: self.spec.clone(),
@@ -111,7 +196,7 @@ impl Worker {
             elapsed,
             terrain: self.planner.terrain().clone(),
             vehicle: self.planner.vehicle().clone(),
-        })
+        }))
     }
 
     fn check_on_map(&mut self, field: &str, pose: PlanarPose) -> Result<(), Failure> {
@@ -224,16 +309,24 @@ fn problems(
 }
 
 /// One trajectory's columns (the CSV's: t, x, y, z, roll, pitch, yaw, v_cmd, omega_cmd, v,
-/// omega, joints, contacts) as a dict of 1-D float64 arrays.
-pub fn samples_dict<'py>(py: Python<'py>, trajectory: &Trajectory) -> PyResult<Bound<'py, PyDict>> {
-    let columns = table::trajectory_columns(&trajectory.joint_names, &trajectory.wheel_names);
+/// omega, joints, contacts, then with `hazards` the hazard columns) as a dict of 1-D float64
+/// arrays.
+pub fn samples_dict<'py>(
+    py: Python<'py>,
+    trajectory: &Trajectory,
+    hazards: Option<&HazardReport>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let columns = table::columns(trajectory, hazards.is_some());
     let (nj, nw) = (trajectory.joint_names.len(), trajectory.wheel_names.len());
     let n = trajectory.samples.len();
     let mut by_column: Vec<Vec<f64>> = (0..columns.len()).map(|_| Vec::with_capacity(n)).collect();
     let mut row = Vec::with_capacity(columns.len());
-    for s in &trajectory.samples {
+    for (i, s) in trajectory.samples.iter().enumerate() {
         row.clear();
         table::push_sample(s, nj, nw, &mut row);
+        if let Some(h) = hazards {
+            table::push_hazards(h, i, nw, &mut row);
+        }
         for (c, v) in by_column.iter_mut().zip(&row) {
             c.push(*v);
         }
@@ -252,11 +345,21 @@ pub fn samples_dict<'py>(py: Python<'py>, trajectory: &Trajectory) -> PyResult<B
 #[pyclass(frozen, module = "roughtraj._roughtraj", name = "Plan")]
 pub struct PyPlan {
     run: PlanRun,
+    report: PlanReport,
+    hazards: Option<HazardReport>,
 }
 
 impl PyPlan {
+    fn new(solved: Solved) -> Self {
+        Self {
+            run: solved.run,
+            report: solved.report,
+            hazards: solved.hazards,
+        }
+    }
+
     fn parameters_map(&self) -> BTreeMap<String, f64> {
-        self.run.report().parameters
+        self.report.parameters.clone()
     }
 }
 
@@ -275,11 +378,13 @@ impl PyPlan {
     }
 
     /// Trajectory samples: a dict of 1-D float64 arrays keyed by the CSV's column names
-    /// (`t, x, y, z, roll, pitch, yaw, v_cmd, omega_cmd, v, omega`, the joints, then each
-    /// wheel's contact point `lf_x, lf_y, lf_z, ...`). SI units, world frame.
+    /// (`t, x, y, z, roll, pitch, yaw, v_cmd, omega_cmd, v, omega`, the joints, each wheel's
+    /// contact point `lf_x, lf_y, lf_z, ...`, then the hazard columns `stability_margin,
+    /// clearance, joint_margin, lifted_wheels, hazard_flags, lf_gap, ...`: docs/hazards.md;
+    /// NaN where a sample has no settled configuration). SI units, world frame.
     #[getter]
     fn samples<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        samples_dict(py, &self.run.solution.trajectory)
+        samples_dict(py, &self.run.solution.trajectory, self.hazards.as_ref())
     }
 
     /// The 2D (flat-ground) solution driven on this terrain, as `samples` (None if it could
@@ -290,14 +395,15 @@ impl PyPlan {
             .solution
             .flat_miss
             .as_ref()
-            .map(|m| samples_dict(py, &m.trajectory))
+            .map(|m| samples_dict(py, &m.trajectory, None))
             .transpose()
     }
 
-    /// The report, as the CLI's `--json` prints it (a dict).
+    /// The report, as the CLI's `--json` prints it (a dict; `report["hazards"]` holds the
+    /// worst value of each hazard measure, the vehicle's limits and their violations).
     #[getter]
     fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.run.report())
+        to_py(py, &self.report)
     }
 
     /// The solved control parameters by name (`a`, `b`, `c` in rad/s², rad/s³, rad/s⁴; `d` in
@@ -373,11 +479,13 @@ impl PyPlan {
                 path.display()
             )));
         }
-        roughtraj_cli::plan::write_trajectory(
+        roughtraj_cli::plan::prepare_trajectory_with(
             &self.run.solution.trajectory,
-            &self.run.report(),
+            self.hazards.as_ref(),
+            &self.report,
             path,
         )
+        .and_then(|pending| pending.commit())
         .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.report()))
     }
 }
@@ -470,7 +578,7 @@ impl PyPlanner {
             }
         };
         let mut worker = self.worker.clone();
-        let run = py
+        let solved = py
             .detach(|| {
                 std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| worker.solve(&s, &g)))
                     .unwrap_or_else(|_| {
@@ -480,13 +588,33 @@ impl PyPlanner {
                     })
             })
             .map_err(Failure::into_err)?;
-        match &run.failure {
-            None => Ok(PyPlan { run }),
-            Some(message) => {
-                let message = message.clone();
-                let plan = Py::new(py, PyPlan { run })?;
+        let Some(message) = solved.run.failure.clone() else {
+            return Ok(PyPlan::new(solved));
+        };
+        match solved.rejection.clone() {
+            None => {
+                let plan = Py::new(py, PyPlan::new(solved))?;
                 let err = NotConvergedError::new_err(message);
                 err.value(py).setattr("plan", plan)?;
+                Err(err)
+            }
+            Some(r) => {
+                let violations = match &solved.hazards {
+                    Some(h) => to_py(py, &h.violations)?,
+                    None => pyo3::types::PyList::empty(py).into_any(),
+                };
+                let plan = Py::new(py, PyPlan::new(solved))?;
+                let err = HazardError::new_err(message);
+                let value = err.value(py);
+                value.setattr("plan", plan)?;
+                value.setattr("sample", r.sample)?;
+                value.setattr("t_s", r.t_s)?;
+                value.setattr("x_m", r.x_m)?;
+                value.setattr("y_m", r.y_m)?;
+                value.setattr("measure", r.measure)?;
+                value.setattr("value", r.value)?;
+                value.setattr("limit", r.limit)?;
+                value.setattr("violations", violations)?;
                 Err(err)
             }
         }
@@ -513,7 +641,7 @@ impl PyPlanner {
                 })
             })
             .map_err(input_error)?;
-        let outcomes: Vec<Result<PlanRun, String>> =
+        let outcomes: Vec<Result<Solved, String>> =
             outcomes.into_iter().map(|r| r.and_then(|x| x)).collect();
         PyPlanBatch::new(py, outcomes)
     }
@@ -578,10 +706,13 @@ impl PyPlanner {
 
 /// The results of `Planner.plan_many`, in input order.
 ///
-/// Per item: `status[i]` is `"converged"`, `"not_converged"` (`plans[i]` is the best iterate)
-/// or `"error"` (`plans[i]` is None, `errors[i]` says why). Arrays: `converged`, `iterations`,
-/// `position_error_m`, `arc_length_m`, `solve_time_ms` and the dicts `parameters` and
-/// `terminal_error` of (N,) arrays (NaN where an item failed). `to_dict()` gives all of them
+/// Per item: `status[i]` is `"converged"`, `"not_converged"` (`plans[i]` is the best iterate),
+/// `"rejected"` (converged, but refused by `reject_hazards`: `errors[i]` names the offending
+/// sample) or `"error"` (`plans[i]` is None, `errors[i]` says why). Arrays: `converged`,
+/// `iterations`, `position_error_m`, `arc_length_m`, `solve_time_ms`, `violations` (violated
+/// hazard limits; −1 without hazards) and the dicts `parameters`, `terminal_error` and `hazards`
+/// (the worst value of each hazard measure, as in the report) of (N,) arrays (NaN where an item
+/// failed). `to_dict()` gives all of them
 /// (not the plans) as plain picklable objects.
 #[pyclass(frozen, module = "roughtraj._roughtraj", name = "PlanBatch")]
 pub struct PyPlanBatch {
@@ -594,15 +725,19 @@ pub struct PyPlanBatch {
     solve_time_ms: Vec<f64>,
     parameters: BTreeMap<String, Vec<f64>>,
     terminal_error: BTreeMap<&'static str, Vec<f64>>,
+    /// Worst value of each hazard measure per item (NaN without hazards).
+    hazards: BTreeMap<&'static str, Vec<f64>>,
+    /// Violated hazard limits per item (−1 without hazards).
+    violations: Vec<i64>,
 }
 
 impl PyPlanBatch {
-    fn new(py: Python<'_>, outcomes: Vec<Result<PlanRun, String>>) -> PyResult<Self> {
+    fn new(py: Python<'_>, outcomes: Vec<Result<Solved, String>>) -> PyResult<Self> {
         let n = outcomes.len();
         let names: Vec<String> = outcomes
             .iter()
             .find_map(|o| o.as_ref().ok())
-            .map(|r| r.report().parameters.into_keys().collect())
+            .map(|r| r.report.parameters.keys().cloned().collect())
             .unwrap_or_default();
         let mut batch = Self {
             plans: Vec::with_capacity(n),
@@ -620,17 +755,37 @@ impl PyPlanBatch {
                 .iter()
                 .map(|c| (c.name(), Vec::with_capacity(n)))
                 .collect(),
+            hazards: HazardMeasure::ALL
+                .iter()
+                .map(|m| (m.name(), Vec::with_capacity(n)))
+                .collect(),
+            violations: Vec::with_capacity(n),
         };
         for outcome in outcomes {
             match outcome {
-                Ok(run) => {
-                    let report = run.report();
-                    batch.status.push(if run.converged() {
-                        "converged"
-                    } else {
-                        "not_converged"
-                    });
+                Ok(solved) => {
+                    let status = solved.status();
+                    let Solved {
+                        run,
+                        report,
+                        hazards,
+                        ..
+                    } = &solved;
+                    batch.status.push(status);
                     batch.errors.push(run.failure.clone());
+                    for m in HazardMeasure::ALL {
+                        let worst = hazards
+                            .as_ref()
+                            .and_then(|h| h.summary(m))
+                            .and_then(|s| s.worst)
+                            .map_or(f64::NAN, |w| w.value);
+                        if let Some(v) = batch.hazards.get_mut(m.name()) {
+                            v.push(worst);
+                        }
+                    }
+                    batch
+                        .violations
+                        .push(hazards.as_ref().map_or(-1, |h| h.violations.len() as i64));
                     batch.iterations.push(report.solve.iterations as i64);
                     batch.position_error_m.push(report.position_error_m);
                     batch.arc_length_m.push(report.arc_length_m);
@@ -644,12 +799,13 @@ impl PyPlanBatch {
                             v.push(e.of(*c));
                         }
                     }
-                    batch.plans.push(Some(Py::new(py, PyPlan { run })?));
+                    batch.plans.push(Some(Py::new(py, PyPlan::new(solved))?));
                 }
                 Err(message) => {
                     batch.status.push("error");
                     batch.errors.push(Some(message));
                     batch.iterations.push(-1);
+                    batch.violations.push(-1);
                     for v in [
                         &mut batch.position_error_m,
                         &mut batch.arc_length_m,
@@ -661,6 +817,7 @@ impl PyPlanBatch {
                         .parameters
                         .values_mut()
                         .chain(batch.terminal_error.values_mut())
+                        .chain(batch.hazards.values_mut())
                     {
                         v.push(f64::NAN);
                     }
@@ -749,6 +906,20 @@ impl PyPlanBatch {
         columns_dict(py, &self.terminal_error)
     }
 
+    /// Worst value of each hazard measure (`roll`, `pitch` as magnitudes, `stability_margin`,
+    /// `joint_margin` in rad; `clearance` in m; `lifted_wheels`) → (N,) arrays (NaN without
+    /// hazards).
+    #[getter]
+    fn hazards<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        columns_dict(py, &self.hazards)
+    }
+
+    /// (N,) int64 array: number of hazard limits each trajectory violates (−1 without hazards).
+    #[getter]
+    fn violations<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        numpy::PyArray1::from_vec(py, self.violations.clone()).into_any()
+    }
+
     /// Everything but the plans, as plain (picklable) Python objects.
     fn to_dict<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(slf.py());
@@ -762,6 +933,8 @@ impl PyPlanBatch {
             "solve_time_ms",
             "parameters",
             "terminal_error",
+            "hazards",
+            "violations",
         ] {
             d.set_item(key, slf.getattr(key)?)?;
         }
@@ -786,10 +959,11 @@ impl PyPlanBatch {
     fn __repr__(&self) -> String {
         let count = |s: &str| self.status.iter().filter(|x| **x == s).count();
         format!(
-            "PlanBatch({} items: {} converged, {} not converged, {} errors)",
+            "PlanBatch({} items: {} converged, {} not converged, {} rejected, {} errors)",
             self.status.len(),
             count("converged"),
             count("not_converged"),
+            count("rejected"),
             count("error")
         )
     }

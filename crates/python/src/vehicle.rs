@@ -4,19 +4,24 @@ use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use roughtraj::{Vehicle, VehicleSpec};
+use roughtraj::suspension::hazard::HazardLimits;
+use roughtraj::{Preset, Vehicle, VehicleSpec};
 
 use crate::convert::{from_py, input_error, to_py};
 
 /// A vehicle: suspension, contact model, actuator dynamics and slip, simulation settings.
 ///
 /// `Vehicle.preset("rocky7", contact="disc", actuation={...})` or `Vehicle.from_file(path)`
-/// (a TOML/JSON file holding a scenario's `[vehicle]` table). Immutable and picklable.
+/// (a TOML/JSON file holding a scenario's `[vehicle]` table, or a vehicle description with its
+/// `[limits]`); `vehicle.with_limits(max_pitch_rad=0.3)` replaces the hazard limits. Immutable
+/// and picklable.
 #[pyclass(frozen, module = "roughtraj._roughtraj", name = "Vehicle")]
 #[derive(Debug, Clone)]
 pub struct PyVehicle {
     pub(crate) spec: VehicleSpec,
     pub(crate) vehicle: Vehicle,
+    /// Limits set by `with_limits` (replacing the vehicle file's `[limits]`); kept to pickle.
+    limits_override: Option<HazardLimits>,
 }
 
 impl PyVehicle {
@@ -27,7 +32,21 @@ impl PyVehicle {
         if let Err(e) = vehicle.simulation.validate() {
             return Err(input_error(format!("vehicle.simulation: {e}")));
         }
-        Ok(Self { spec, vehicle })
+        Ok(Self {
+            spec,
+            vehicle,
+            limits_override: None,
+        })
+    }
+
+    fn replace_limits(&self, limits: HazardLimits) -> PyResult<Self> {
+        limits
+            .validate()
+            .map_err(|e| input_error(format!("limits: {e}")))?;
+        let mut out = self.clone();
+        out.vehicle.limits = limits;
+        out.limits_override = Some(limits);
+        Ok(out)
     }
 
     /// Rocky 7 with the defaults.
@@ -50,13 +69,53 @@ impl PyVehicle {
         if let Some(f) = fields {
             spec.update(f.as_mapping())?;
         }
-        Self::from_spec(spec.as_any())
+        Self::from_spec(spec.as_any(), None)
     }
 
-    /// A vehicle from a spec dict (the scenario file's `[vehicle]` table).
+    /// A vehicle from a spec dict (the scenario file's `[vehicle]` table); `limits` (a dict of
+    /// `HazardLimits` fields) replaces the vehicle's hazard limits.
     #[staticmethod]
-    fn from_spec(spec: &Bound<'_, PyAny>) -> PyResult<Self> {
-        Self::from_vehicle_spec(from_py(spec, "vehicle spec")?)
+    #[pyo3(signature = (spec, limits = None))]
+    fn from_spec(spec: &Bound<'_, PyAny>, limits: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let vehicle = Self::from_vehicle_spec(from_py(spec, "vehicle spec")?)?;
+        match limits {
+            None => Ok(vehicle),
+            Some(l) if l.is_none() => Ok(vehicle),
+            Some(l) => vehicle.replace_limits(from_py(l, "limits")?),
+        }
+    }
+
+    /// The names of the preset vehicles (`Vehicle.preset(name)`; docs/vehicles.md).
+    #[staticmethod]
+    fn presets() -> Vec<&'static str> {
+        Preset::ALL.iter().map(|p| p.name()).collect()
+    }
+
+    /// This vehicle with other hazard limits (the vehicle file's `[limits]` fields, all
+    /// optional: `max_roll_rad`, `max_pitch_rad`, `min_stability_margin_rad`,
+    /// `min_clearance_m`, `min_joint_margin_rad`; a field left out is not limited).
+    #[pyo3(signature = (**limits))]
+    fn with_limits(&self, limits: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let limits: HazardLimits = match limits {
+            Some(l) => from_py(l.as_any(), "limits")?,
+            None => HazardLimits::default(),
+        };
+        self.replace_limits(limits)
+    }
+
+    /// The hazard limits (a dict; None = not limited): the vehicle file's `[limits]`, or
+    /// `with_limits`'s. Plans report violations of them; `Planner(..., reject_hazards=True)`
+    /// refuses a violating plan with `HazardError`.
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.vehicle.limits)
+    }
+
+    /// The body used by the hazard measures: `mass_kg`, `com_m` (centre of mass, body frame, m)
+    /// and `collision_boxes` (body frame, m).
+    #[getter]
+    fn body<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.vehicle.body)
     }
 
     /// A vehicle from a `.toml` or `.json` file: a vehicle description (docs/vehicles.md: a
@@ -143,7 +202,11 @@ impl PyVehicle {
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let ctor = py.get_type::<PyVehicle>().getattr("from_spec")?;
-        let args = PyTuple::new(py, [to_py(py, &self.spec)?])?;
+        let limits = match &self.limits_override {
+            Some(l) => to_py(py, l)?,
+            None => py.None().into_bound(py),
+        };
+        let args = PyTuple::new(py, [to_py(py, &self.spec)?, limits])?;
         PyTuple::new(py, [ctor, args.into_any()])
     }
 }

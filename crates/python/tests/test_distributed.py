@@ -43,6 +43,10 @@ def assert_identical(result, local):
         assert same(result.parameters[k], local.parameters[k]), k
     for k in local.terminal_error:
         assert same(result.terminal_error[k], local.terminal_error[k]), k
+    assert same(result.violations, local.violations)
+    assert result.hazards.keys() == local.hazards.keys()
+    for k in local.hazards:
+        assert same(result.hazards[k], local.hazards[k]), k
 
 
 def test_plan_many_is_bit_identical_to_the_local_run(client, planner):
@@ -130,3 +134,16 @@ def test_an_unreachable_scheduler_is_a_clear_error():
         rtd.connect("tcp://127.0.0.1:9", timeout=1.5)
     assert isinstance(e.value, ConnectionError)
     assert time.perf_counter() - t0 < 30
+
+
+def test_a_sharded_lattice_equals_the_unsharded_run(client):
+    spec = {
+        "grid": {"resolution_m": 0.25},
+        "headings": {"kind": "uniform", "count": 8},
+        "ends": {"kind": "band", "min_radius_m": 0.9, "max_radius_m": 1.3, "max_heading_change_rad": 0.8},
+        "motion": {"start_speed_m_s": 0.5},
+    }
+    problem = rt.LatticeProblem.from_spec(spec)
+    result = rtd.lattice(client, problem, shards=3)
+    assert result.kind == "flat"
+    assert result.to_json() == problem.run().to_json()

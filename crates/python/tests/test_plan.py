@@ -43,7 +43,8 @@ def test_samples_have_the_csv_columns_and_the_crater_shape(demo, crater, rocky7)
     s = demo.samples
     wheels = [w.lower() for w in rocky7.wheel_names]
     expected = COLUMNS + rocky7.joint_names + [f"{w}_{c}" for w in wheels for c in "xyz"]
-    assert list(s) == expected
+    hazards = ["stability_margin", "clearance", "joint_margin", "lifted_wheels", "hazard_flags"]
+    assert list(s) == expected + hazards + [f"{w}_gap" for w in wheels]
     n = len(s["t"])
     assert all(v.shape == (n,) and v.dtype == np.float64 for v in s.values())
     # Every contact point lies on the terrain (the suspension's contact condition, to 1 mm).

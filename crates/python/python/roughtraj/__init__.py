@@ -17,11 +17,19 @@ Kelly, "Trajectory Generation on Rough Terrain Considering Actuator Dynamics").
 
 Conventions (SI units; world z up; body x forward, y left; yaw-pitch-roll Z-Y-X Euler angles,
 positive pitch = nose down, positive roll = left side up) are those of the Rust library's
-docs/conventions.md. Batches: `Planner.plan_many`, `settle`; on a Dask cluster:
-`roughtraj.distributed`.
+docs/conventions.md. Hazards along a plan (tip-over margin, clearance, joint margins) are in
+``plan.samples`` and ``plan.report["hazards"]``; ``Planner(..., reject_hazards=True)`` refuses a
+plan beyond the vehicle's limits with ``HazardError``. Motion-primitive lattices (Nav2, SBPL)
+and lookup tables: ``LatticeProblem``. Batches: ``Planner.plan_many``, ``settle``; on a Dask
+cluster: ``roughtraj.distributed``.
 """
 
 from ._roughtraj import (
+    HazardError,
+    LatticeError,
+    LatticeProblem,
+    LatticeResult,
+    LookupTable,
     NotConvergedError,
     Plan,
     PlanBatch,
@@ -37,6 +45,11 @@ from ._roughtraj import (
 )
 
 __all__ = [
+    "HazardError",
+    "LatticeError",
+    "LatticeProblem",
+    "LatticeResult",
+    "LookupTable",
     "NotConvergedError",
     "Plan",
     "PlanBatch",

@@ -1,4 +1,9 @@
 from ._roughtraj import (
+    HazardError as HazardError,
+    LatticeError as LatticeError,
+    LatticeProblem as LatticeProblem,
+    LatticeResult as LatticeResult,
+    LookupTable as LookupTable,
     NotConvergedError as NotConvergedError,
     Plan as Plan,
     PlanBatch as PlanBatch,

@@ -23,6 +23,23 @@ class NotConvergedError(RoughtrajPlanError):
 
     plan: Plan
 
+class HazardError(RoughtrajPlanError):
+    """``reject_hazards`` refused a plan beyond the vehicle's hazard limits. The first violating
+    sample along the trajectory (None when the hazards could not be evaluated)."""
+
+    plan: Plan
+    sample: int | None
+    t_s: float | None
+    x_m: float | None
+    y_m: float | None
+    measure: Literal["roll", "pitch", "stability_margin", "clearance", "joint_margin"] | None
+    value: float | None
+    limit: float | None
+    violations: list[dict[str, Any]]
+
+class LatticeError(RoughtrajInputError):
+    """A lattice or lookup-table spec that cannot be built or solved; mismatched shards."""
+
 class Terrain:
     """A height field z = h(x, y) (world frame, metres). Immutable, thread-safe, picklable."""
 
@@ -64,11 +81,25 @@ class Vehicle:
     def preset(name: str = "rocky7", **fields: Any) -> Vehicle:
         """A preset with any ``[vehicle]`` field: contact, actuation, simulation, settle."""
     @staticmethod
-    def from_spec(spec: Mapping[str, Any]) -> Vehicle:
-        """A vehicle from a scenario file's ``[vehicle]`` table."""
+    def from_spec(spec: Mapping[str, Any], limits: Mapping[str, float] | None = None) -> Vehicle:
+        """A vehicle from a scenario file's ``[vehicle]`` table (``limits`` replaces its hazard
+        limits)."""
     @staticmethod
     def from_file(path: _Path) -> Vehicle:
-        """A vehicle from a .toml/.json file holding ``[vehicle]`` fields."""
+        """A vehicle description (.toml/.json with ``[suspension]``, ``[limits]``, ...) or a
+        file holding ``[vehicle]`` fields."""
+    @staticmethod
+    def presets() -> list[str]:
+        """The preset names: rocky7, osr, curiosity, husky."""
+    def with_limits(self, **limits: float) -> Vehicle:
+        """This vehicle with other hazard limits (max_roll_rad, max_pitch_rad,
+        min_stability_margin_rad, min_clearance_m, min_joint_margin_rad; omitted = unlimited)."""
+    @property
+    def limits(self) -> dict[str, float | None]:
+        """The hazard limits (None = not limited)."""
+    @property
+    def body(self) -> dict[str, Any]:
+        """mass_kg, com_m (body frame), collision_boxes: the hazard measures' body."""
     @property
     def name(self) -> str: ...
     @property
@@ -88,7 +119,8 @@ class Plan:
     @property
     def samples(self) -> dict[str, np.ndarray]:
         """The CSV's columns (t, x, y, z, roll, pitch, yaw, v_cmd, omega_cmd, v, omega, joints,
-        contact points) as 1-D float64 arrays."""
+        contact points, then stability_margin, clearance, joint_margin, lifted_wheels,
+        hazard_flags and each wheel's gap) as 1-D float64 arrays."""
     @property
     def flat_samples(self) -> dict[str, np.ndarray] | None:
         """The 2D (flat-ground) solution driven on this terrain."""
@@ -113,7 +145,7 @@ class PlanBatch:
     @property
     def plans(self) -> list[Plan | None]: ...
     @property
-    def status(self) -> list[Literal["converged", "not_converged", "error"]]: ...
+    def status(self) -> list[Literal["converged", "not_converged", "rejected", "error"]]: ...
     @property
     def errors(self) -> list[str | None]: ...
     @property
@@ -130,6 +162,12 @@ class PlanBatch:
     def parameters(self) -> dict[str, np.ndarray]: ...
     @property
     def terminal_error(self) -> dict[str, np.ndarray]: ...
+    @property
+    def hazards(self) -> dict[str, np.ndarray]:
+        """Worst value of each hazard measure per item (NaN without hazards)."""
+    @property
+    def violations(self) -> np.ndarray:
+        """Violated hazard limits per item (-1 without hazards)."""
     def to_dict(self) -> dict[str, Any]: ...
     def __len__(self) -> int: ...
     def __getitem__(self, index: int) -> Plan | None: ...
@@ -191,3 +229,66 @@ def settle(
     terrain: Terrain, vehicle: Vehicle | None, poses: npt.ArrayLike, threads: int | None = None
 ) -> SettleBatch:
     """Settles the suspension at (N, 3) poses (x, y, yaw) in parallel (GIL released)."""
+
+class LatticeProblem:
+    """A lattice spec (``roughtraj lattice``'s file) with its vehicle and models built."""
+
+    @staticmethod
+    def from_spec(spec: Mapping[str, Any], base_dir: _Path | None = None) -> LatticeProblem: ...
+    @staticmethod
+    def from_file(path: _Path) -> LatticeProblem: ...
+    @property
+    def spec(self) -> dict[str, Any]: ...
+    @property
+    def headings(self) -> np.ndarray: ...
+    @property
+    def has_terrain(self) -> bool: ...
+    @property
+    def flat_jobs(self) -> int: ...
+    def run(self, shard: tuple[int, int] | str | None = None, threads: int | None = None) -> LatticeResult:
+        """The lattice (flat), the terrain-aware set, or one shard (GIL released)."""
+    def merge(self, shards: Sequence[LatticeResult | str | _Path], threads: int | None = None) -> LatticeResult:
+        """Merges shards (results, shard JSON text, or shard files) bit for bit."""
+    def lookup_table(self, threads: int | None = None) -> LookupTable:
+        """The table over the spec's [lut] axes (flat ground)."""
+
+class LatticeResult:
+    """A flat lattice, a terrain-aware set, or one shard of a run."""
+
+    @property
+    def kind(self) -> Literal["flat", "terrain", "shard"]: ...
+    @property
+    def primitives(self) -> dict[str, np.ndarray | list[str]]:
+        """The flat CSV's columns, one entry per primitive."""
+    @property
+    def poses(self) -> list[np.ndarray]:
+        """(M, 3) poses (x, y, yaw) relative to each primitive's start."""
+    @property
+    def rows(self) -> dict[str, np.ndarray | list[str]] | None:
+        """The terrain CSV's columns (terrain sets)."""
+    @property
+    def headings(self) -> np.ndarray: ...
+    @property
+    def stats(self) -> dict[str, Any]: ...
+    def to_nav2(self, date: str | None = None) -> str: ...
+    def to_sbpl(self) -> str: ...
+    def to_csv(self) -> str: ...
+    def to_json(self) -> str: ...
+    def write(self, path: _Path, format: Literal["nav2", "sbpl", "csv", "json"] | None = None, date: str | None = None) -> None: ...
+    def __len__(self) -> int: ...
+
+class LookupTable:
+    """Solved flat goals over (x, y, yaw, v0, omega0), for ``roughtraj plan --lut``."""
+
+    @staticmethod
+    def from_file(path: _Path) -> LookupTable: ...
+    @property
+    def nodes(self) -> dict[str, np.ndarray | list[str]]: ...
+    @property
+    def parameters(self) -> list[str]: ...
+    @property
+    def stats(self) -> dict[str, Any]: ...
+    def to_json(self) -> str: ...
+    def to_csv(self) -> str: ...
+    def write(self, path: _Path) -> None: ...
+    def __len__(self) -> int: ...

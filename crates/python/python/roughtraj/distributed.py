@@ -1,4 +1,4 @@
-"""Batches of plans and settles sharded across a Dask cluster (``pip install roughtraj[distributed]``).
+"""Batches of plans and settles, and lattice runs, sharded across a Dask cluster (``pip install roughtraj[distributed]``).
 
 Works with any ``dask.distributed.Client``: a ``LocalCluster``, a ``dask scheduler`` +
 ``dask worker`` cluster, or an HPC cluster through dask-jobqueue. See docs/distributed.md.
@@ -12,6 +12,9 @@ Works with any ``dask.distributed.Client``: a ``LocalCluster``, a ``dask schedul
   results are bit for bit those of a local ``Planner.plan_many`` call, whatever the chunking,
   the number of workers, or the retries after a worker dies (Dask reruns the lost tasks; each
   task's result is kept once, by its position).
+- ``lattice(client, problem, shards)`` runs the shards of a lattice (``LatticeProblem.run(shard=
+  (i, n))``, one task each) and merges them on the client: the result equals an unsharded run
+  bit for bit.
 
 Example::
 
@@ -40,6 +43,7 @@ __all__ = [
     "SchedulerUnreachableError",
     "SettleResult",
     "connect",
+    "lattice",
     "plan_many",
     "plan_on_terrains",
     "settle",
@@ -104,6 +108,8 @@ class BatchResult:
     solve_time_ms: np.ndarray
     parameters: dict[str, np.ndarray]
     terminal_error: dict[str, np.ndarray]
+    hazards: dict[str, np.ndarray]
+    violations: np.ndarray
     samples: list[dict[str, np.ndarray] | None] | None = None
     tasks: int = 0
 
@@ -112,14 +118,22 @@ class BatchResult:
 
     def __repr__(self) -> str:
         c = sum(s == "converged" for s in self.status)
+        r = sum(s == "rejected" for s in self.status)
         e = sum(s == "error" for s in self.status)
         return (
             f"BatchResult({len(self)} items in {self.tasks} tasks: {c} converged, "
-            f"{len(self) - c - e} not converged, {e} errors)"
+            f"{len(self) - c - r - e} not converged, {r} rejected, {e} errors)"
         )
 
 
-_ARRAYS = ("converged", "iterations", "position_error_m", "arc_length_m", "solve_time_ms")
+_ARRAYS = (
+    "converged",
+    "iterations",
+    "position_error_m",
+    "arc_length_m",
+    "solve_time_ms",
+    "violations",
+)
 
 
 def _concat_plan_parts(parts: Sequence[dict[str, Any]], keep_samples: bool) -> BatchResult:
@@ -139,6 +153,8 @@ def _concat_plan_parts(parts: Sequence[dict[str, Any]], keep_samples: bool) -> B
     out["terminal_error"] = {
         k: np.concatenate([p["terminal_error"].get(k, nan(p)) for p in parts]) for k in comps
     }
+    measures = sorted({k for p in parts for k in p["hazards"]})
+    out["hazards"] = {k: np.concatenate([p["hazards"].get(k, nan(p)) for p in parts]) for k in measures}
     if keep_samples:
         out["samples"] = [s for p in parts for s in p["samples"]]
     return BatchResult(**out, tasks=len(parts))
@@ -204,8 +220,10 @@ def _error_part(message: str, keep_samples: bool) -> dict[str, Any]:
         "errors": [message],
         "converged": np.array([False]),
         "iterations": np.array([-1]),
+        "violations": np.array([-1]),
         "parameters": {},
         "terminal_error": {},
+        "hazards": {},
     }
     for key in ("position_error_m", "arc_length_m", "solve_time_ms"):
         part[key] = np.array([np.nan])
@@ -299,3 +317,29 @@ def settle(
     errors = [e for p in parts for e in p["errors"]]
     return SettleResult(columns=columns, ok=ok, errors=errors, tasks=len(futures))
 
+
+
+def _lattice_shard(problem, index: int, count: int) -> str:
+    """A task: one shard of a lattice run on this worker (one thread), as shard-file JSON."""
+    return problem.run(shard=(index, count), threads=1).to_json()
+
+
+def lattice(client, problem: _rt.LatticeProblem, shards: int | None = None, *, retries: int = 0):
+    """``problem.run()`` sharded across a Dask cluster: ``shards`` tasks (default: four per
+    worker thread), each solving part i of n of the jobs (``LatticeProblem.run(shard=(i, n))``,
+    the CLI's ``--shard i/n``); the shard files are merged on the client into a
+    ``LatticeResult`` equal bit for bit to an unsharded run. The problem is scattered once to
+    every worker (it pickles as its spec). A bad spec raises ``LatticeError`` when the problem
+    is made, before any task runs; a heading without a feasible primitive raises it at the
+    merge."""
+    client = _as_client(client)
+    if shards is None:
+        shards = 4 * max(1, sum(client.nthreads().values()))
+    if shards < 1:
+        raise _rt.RoughtrajInputError(f"shards must be at least 1; got {shards}")
+    remote = client.scatter(problem, broadcast=True, hash=False)
+    futures = [
+        client.submit(_lattice_shard, remote, i, shards, pure=False, retries=retries)
+        for i in range(shards)
+    ]
+    return problem.merge(client.gather(futures))
