@@ -427,11 +427,13 @@ impl PyPlanner {
                 path: path.clone(),
                 interpolation: *interpolation,
                 edge_mode: Default::default(),
+                window: None,
             },
             _ => TerrainSpec::Grid {
                 path: PathBuf::from("<array>"),
                 interpolation: Default::default(),
                 edge_mode: Default::default(),
+                window: None,
             },
         });
         let worker = Worker {

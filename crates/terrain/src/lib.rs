@@ -22,7 +22,9 @@
 //!   h'(p) = h(R(θ)ᵀ(p − d)), ∇h' = R(θ)∇h;
 //! - [`GridTerrain`]: a regular DEM [`Grid`] (row 0 = south) with bilinear or bicubic (Keys cubic
 //!   convolution, C¹) interpolation and the gradient of that interpolant; read and written as
-//!   ESRI ASCII ([`io::esri`], rows north to south in the file) or GeoTIFF ([`io::geotiff`]).
+//!   ESRI ASCII ([`io::esri`], rows north to south in the file) or GeoTIFF ([`io::geotiff`], as
+//!   GDAL writes them), read from 8/16-bit PNG heightmaps with a sidecar ([`io::png`]), whole or
+//!   a bounding box of them ([`Window`]), within [`ReadLimits`].
 //!
 //! [`TerrainSpec`] describes any of these in a scenario file (TOML/JSON, tagged by `kind`) and
 //! [`TerrainSpec::build`] turns it into an `Arc<dyn Terrain>`.
@@ -61,7 +63,10 @@ pub use analytic::{Analytic, Bump, Crater, ParameterError, Plane, Wave};
 pub use compose::{Sum, Transformed};
 pub use fmt::Num;
 pub use grid::{EdgeMode, Grid, GridError, GridGeometry, GridTerrain, Interpolation};
-pub use io::{GridIoError, ReadLimits, read_grid_file, read_grid_file_with};
+pub use io::{
+    GridIoError, ReadLimits, Window, read_grid_file, read_grid_file_window_with,
+    read_grid_file_with,
+};
 pub use spec::{TerrainBuildError, TerrainSpec};
 
 use nalgebra::Vector3;

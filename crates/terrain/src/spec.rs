@@ -18,7 +18,7 @@ use crate::Terrain;
 use crate::analytic::{Analytic, Bump, Crater, ParameterError, Plane, Wave};
 use crate::compose::{Sum, Transformed};
 use crate::grid::{EdgeMode, GridTerrain, Interpolation};
-use crate::io::{GridIoError, ReadLimits, read_grid_file_with};
+use crate::io::{GridIoError, ReadLimits, Window, read_grid_file_window_with, read_grid_file_with};
 
 /// A terrain description, internally tagged by `kind`. Lengths in metres, wave numbers in rad/m,
 /// angles in radians. Unknown fields are rejected.
@@ -93,6 +93,10 @@ pub enum TerrainSpec {
         /// `"error"` (default) or `"clamp"` outside the grid.
         #[serde(default)]
         edge_mode: EdgeMode,
+        /// Load only this bounding box of the file (`{ x_min, x_max, y_min, y_max }`, m; plus
+        /// two nodes of margin, see [`Window`]); the cell limit then applies to the window.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        window: Option<Window>,
     },
     /// [`Transformed`]: `terrain` rotated by `rotation` (rad, counter-clockwise about the origin)
     /// then translated by (`dx`, `dy`) (m); all default to 0.
@@ -281,14 +285,17 @@ impl TerrainSpec {
                 path,
                 interpolation,
                 edge_mode,
+                window,
             } => {
                 let full = base_dir.join(path);
-                let grid = read_grid_file_with(&full, limits).map_err(|source| {
-                    TerrainBuildError::Grid {
-                        at: at.to_string(),
-                        path: full.clone(),
-                        source,
-                    }
+                let grid = match window {
+                    Some(w) => read_grid_file_window_with(&full, w, limits),
+                    None => read_grid_file_with(&full, limits),
+                };
+                let grid = grid.map_err(|source| TerrainBuildError::Grid {
+                    at: at.to_string(),
+                    path: full.clone(),
+                    source,
                 })?;
                 Built::Dyn(Arc::new(
                     GridTerrain::new(grid, *interpolation).with_edge_mode(*edge_mode),

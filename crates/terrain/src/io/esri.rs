@@ -29,7 +29,7 @@ use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::Path;
 
 use super::limits::open_bounded;
-use super::{GridIoError, ReadLimits, flip_rows};
+use super::{GridIoError, ReadLimits, Window};
 use crate::grid::{Grid, GridError, GridGeometry};
 
 /// Where the header's lower-left coordinates point.
@@ -69,6 +69,18 @@ pub fn read_file(path: &Path) -> Result<Grid, GridIoError> {
 pub fn read_file_with(path: &Path, limits: &ReadLimits) -> Result<Grid, GridIoError> {
     let file = open_bounded(path, limits.max_bytes).map_err(GridIoError::io(None))?;
     read_with(BufReader::with_capacity(1 << 16, file), limits)
+}
+
+/// Reads the part of an ESRI ASCII grid file covering `window` (see [`Window`] for the margin):
+/// the whole file is parsed and checked (within `limits.max_bytes`), only the window's values
+/// are kept (at most `limits.max_cells`).
+pub fn read_file_window_with(
+    path: &Path,
+    window: &Window,
+    limits: &ReadLimits,
+) -> Result<Grid, GridIoError> {
+    let file = open_bounded(path, limits.max_bytes).map_err(GridIoError::io(None))?;
+    read_window_with(BufReader::with_capacity(1 << 16, file), window, limits)
 }
 
 #[derive(Default)]
@@ -182,7 +194,27 @@ pub fn read<R: BufRead>(reader: R) -> Result<Grid, GridIoError> {
 
 /// [`read`] refusing grids larger than `limits.max_cells` before storing any height (the byte
 /// bound is the caller's reader: see [`read_file_with`]).
-pub fn read_with<R: BufRead>(mut reader: R, limits: &ReadLimits) -> Result<Grid, GridIoError> {
+pub fn read_with<R: BufRead>(reader: R, limits: &ReadLimits) -> Result<Grid, GridIoError> {
+    read_impl(reader, None, limits)
+}
+
+/// [`read`] keeping only the part covering `window` (at most `limits.max_cells` nodes).
+pub fn read_window_with<R: BufRead>(
+    reader: R,
+    window: &Window,
+    limits: &ReadLimits,
+) -> Result<Grid, GridIoError> {
+    read_impl(reader, Some(window), limits)
+}
+
+fn read_impl<R: BufRead>(
+    mut reader: R,
+    window: Option<&Window>,
+    limits: &ReadLimits,
+) -> Result<Grid, GridIoError> {
+    if let Some(w) = window {
+        w.check()?;
+    }
     let mut h = Header::default();
     let mut buf = String::new();
     let mut line_no = 0usize;
@@ -271,11 +303,30 @@ pub fn read_with<R: BufRead>(mut reader: R, limits: &ReadLimits) -> Result<Grid,
         nrows,
     };
     let expected = geometry.validate()?;
-    GridIoError::check_cells(ncols, nrows, limits)?;
+    let (cols, rows) = match window {
+        Some(w) => w.node_ranges(&geometry)?,
+        None => (0..ncols, 0..nrows),
+    };
+    let (wcols, wrows) = (cols.len(), rows.len());
+    GridIoError::check_cells(wcols, wrows, limits)?;
+    let kept = GridGeometry {
+        origin_x: geometry.origin_x + cols.start as f64 * sx,
+        origin_y: geometry.origin_y + rows.start as f64 * sy,
+        ncols: wcols,
+        nrows: wrows,
+        ..geometry
+    };
+    let cells = kept.validate()?;
     let mut values: Vec<f64> = Vec::new();
     values
-        .try_reserve_exact(expected)
-        .map_err(|_| GridError::TooLarge { ncols, nrows })?;
+        .try_reserve_exact(cells)
+        .map_err(|_| GridError::TooLarge {
+            ncols: wcols,
+            nrows: wrows,
+        })?;
+    values.resize(cells, f64::NAN);
+    // Values read so far (file order: rows north to south).
+    let mut count = 0usize;
     let nodata = h.nodata;
     // Values per data line: Some(Some(w)) while every line holds w, Some(None) once they differ.
     let mut line_width: Option<Option<usize>> = None;
@@ -311,20 +362,25 @@ pub fn read_with<R: BufRead>(mut reader: R, limits: &ReadLimits) -> Result<Grid,
                     }
                     _ => v,
                 };
-                if values.len() == expected {
+                if count == expected {
                     return Err(GridIoError::TooManyValues {
                         expected,
                         line: line_no,
                     });
                 }
-                values.push(v);
-                if values.len().is_multiple_of(ncols)
-                    && values.len() < expected
-                    && tokens.peek().is_some()
+                let (col, j) = (count % ncols, nrows - 1 - count / ncols);
+                if cols.contains(&col)
+                    && rows.contains(&j)
+                    && let Some(slot) =
+                        values.get_mut((j - rows.start) * wcols + (col - cols.start))
                 {
+                    *slot = v;
+                }
+                count += 1;
+                if count.is_multiple_of(ncols) && count < expected && tokens.peek().is_some() {
                     return Err(GridIoError::RaggedRows {
                         line: line_no,
-                        row: values.len() / ncols,
+                        row: count / ncols,
                         position: position + 1,
                         count: buf.split_ascii_whitespace().count(),
                         ncols,
@@ -345,14 +401,13 @@ pub fn read_with<R: BufRead>(mut reader: R, limits: &ReadLimits) -> Result<Grid,
     if line_width == Some(Some(nrows)) && nrows != ncols && data_lines == ncols {
         return Err(GridIoError::SwappedCounts { ncols, nrows });
     }
-    if values.len() < expected {
+    if count < expected {
         return Err(GridIoError::TooFewValues {
             expected,
-            found: values.len(),
+            found: count,
         });
     }
-    flip_rows(&mut values, ncols);
-    Ok(Grid::new(geometry, values)?)
+    Ok(Grid::new(kept, values)?)
 }
 
 /// Writes `grid` as an ESRI ASCII grid (rows north to south). Heights are written with Rust's

@@ -1,4 +1,5 @@
-//! Reading and writing grids: ESRI ASCII grids ([`esri`]) and GeoTIFF rasters ([`geotiff`]).
+//! Reading and writing grids: ESRI ASCII grids ([`esri`]) and GeoTIFF rasters ([`geotiff`]);
+//! reading PNG heightmaps with a sidecar ([`png`]); loading a [`Window`] of any of them.
 //!
 //! Both formats store rasters **north to south** (the first row is the largest y); readers flip
 //! them into [`Grid`]'s south-to-north order and writers flip them back.
@@ -6,8 +7,11 @@
 pub mod esri;
 pub mod geotiff;
 pub mod limits;
+pub mod png;
+pub mod window;
 
 pub use limits::{InputTooLarge, ReadLimits};
+pub use window::Window;
 
 use std::path::{Path, PathBuf};
 
@@ -129,7 +133,7 @@ pub enum GridIoError {
     Tiff(#[from] tiff::TiffError),
     /// No reader for this file extension.
     #[error(
-        "cannot tell the format of {path:?}: use a .asc (ESRI ASCII) or .tif/.tiff (GeoTIFF) file"
+        "cannot tell the format of {path:?}: use a .asc (ESRI ASCII), .tif/.tiff (GeoTIFF) or .png (heightmap with a .png.toml sidecar) file"
     )]
     UnknownFormat {
         /// The path given.
@@ -180,6 +184,67 @@ pub enum GridIoError {
         /// The header's nrows.
         nrows: usize,
     },
+    /// A PNG heightmap's sidecar is missing or wrong.
+    #[error("sidecar {}: {message}", path.display())]
+    Sidecar {
+        /// The sidecar's path.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A PNG that is not a single-channel 8- or 16-bit greyscale image.
+    #[error(
+        "unsupported PNG heightmap ({found}); it must be one 8- or 16-bit grey channel without alpha (e.g. `gdal_translate -ot UInt16 -of PNG in.tif out.png`)"
+    )]
+    UnsupportedPng {
+        /// What was found.
+        found: String,
+    },
+    /// The PNG decoder failed.
+    #[error("PNG error: {0}")]
+    Png(#[from] ::png::DecodingError),
+    /// A [`Window`] with a non-finite bound or an empty extent.
+    #[error(
+        "window {window} is empty or not finite; give x_min < x_max and y_min < y_max in metres"
+    )]
+    BadWindow {
+        /// The window as given.
+        window: String,
+    },
+    /// A [`Window`] that does not overlap the grid.
+    #[error(
+        "window {window} does not overlap the grid's nodes ({domain}); check the window's coordinates (same frame and units as the file)"
+    )]
+    WindowOutside {
+        /// The window as given.
+        window: String,
+        /// The grid's node span.
+        domain: String,
+    },
+    /// A GeoTIFF whose ModelTransformation rotates or shears the raster.
+    #[error(
+        "the raster is rotated or sheared (ModelTransformation terms b = {}, d = {}); only north-up or south-up rasters are supported: resample it onto a north-up grid (e.g. `gdalwarp -r bilinear in.tif out.tif`)",
+        crate::Num(*b), crate::Num(*d)
+    )]
+    RotatedRaster {
+        /// x's coefficient of the raster row (0 for an axis-aligned raster).
+        b: f64,
+        /// y's coefficient of the raster column (0 for an axis-aligned raster).
+        d: f64,
+    },
+    /// A strip or tile of a GeoTIFF larger than [`ReadLimits::max_cells`] (and than 65 536
+    /// pixels).
+    #[error(
+        "a {width} × {height} strip or tile is larger than the limit of {limit} cells; re-tile the file (e.g. `gdal_translate -co TILED=YES in.tif out.tif`) or raise ReadLimits::max_cells (the command's --max-grid-cells)"
+    )]
+    ChunkTooLarge {
+        /// Chunk width, pixels.
+        width: u64,
+        /// Chunk height, pixels.
+        height: u64,
+        /// The limit.
+        limit: usize,
+    },
     /// The chosen no-data value is also a real height of the grid (or not finite).
     #[error(
         "no-data value {} is not finite or equals a real height of the grid; pick another (e.g. -9999)", crate::Num(*value)
@@ -226,7 +291,7 @@ impl GridIoError {
 }
 
 /// Reads a grid file, choosing the reader from the extension: `.asc` → [`esri::read_file`],
-/// `.tif` / `.tiff` → [`geotiff::read_file`] (case-insensitive).
+/// `.tif` / `.tiff` → [`geotiff::read_file`], `.png` → [`png::read_file`] (case-insensitive).
 pub fn read_grid_file(path: &Path) -> Result<Grid, GridIoError> {
     read_grid_file_with(path, &ReadLimits::default())
 }
@@ -240,21 +305,30 @@ pub fn read_grid_file_with(path: &Path, limits: &ReadLimits) -> Result<Grid, Gri
     match ext.as_deref() {
         Some("asc") => esri::read_file_with(path, limits),
         Some("tif" | "tiff") => geotiff::read_file_with(path, limits),
+        Some("png") => png::read_file_with(path, limits),
         _ => Err(GridIoError::UnknownFormat {
             path: path.to_path_buf(),
         }),
     }
 }
 
-/// Flips row-major rows in place (north-to-south ⇄ south-to-north).
-pub(crate) fn flip_rows(values: &mut [f64], ncols: usize) {
-    let nrows = values.len() / ncols.max(1);
-    for r in 0..nrows / 2 {
-        let (a, b) = values.split_at_mut((nrows - 1 - r) * ncols);
-        if let (Some(top), Some(bottom)) =
-            (a.get_mut(r * ncols..(r + 1) * ncols), b.get_mut(..ncols))
-        {
-            top.swap_with_slice(bottom);
-        }
+/// Reads the part of a grid file covering `window` (see [`Window`]), choosing the reader from
+/// the extension like [`read_grid_file`]: at most `limits.max_cells` nodes are kept.
+pub fn read_grid_file_window_with(
+    path: &Path,
+    window: &Window,
+    limits: &ReadLimits,
+) -> Result<Grid, GridIoError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("asc") => esri::read_file_window_with(path, window, limits),
+        Some("tif" | "tiff") => geotiff::read_file_window_with(path, window, limits),
+        Some("png") => png::read_file_window_with(path, window, limits),
+        _ => Err(GridIoError::UnknownFormat {
+            path: path.to_path_buf(),
+        }),
     }
 }

@@ -4,9 +4,12 @@
 mod analytic;
 mod compose;
 mod esri;
+mod gdal;
 mod geotiff;
 mod grid;
+mod heightmap_png;
 mod spec;
+mod window;
 
 use roughtraj_terrain::Terrain;
 
