@@ -10,9 +10,9 @@ use std::path::Path;
 
 use roughtraj::inverse::Goal;
 use roughtraj::suspension::PlanarPose;
-use roughtraj::terrain::io::{esri, geotiff};
+use roughtraj::terrain::io::{esri, geotiff, png};
 use roughtraj::terrain::{
-    Domain, Grid, GridTerrain, Interpolation, ReadLimits, Terrain, TerrainSpec,
+    Domain, Grid, GridTerrain, Interpolation, ReadLimits, Terrain, TerrainSpec, Window,
 };
 use roughtraj::{Scenario, Start, Vehicle};
 
@@ -26,12 +26,13 @@ pub const FUZZ_LIMITS: ReadLimits = ReadLimits {
 pub type Target = fn(&[u8]);
 
 /// The fuzz targets by name (the directory names under `fuzz/corpus/`).
-pub const TARGETS: [(&str, Target); 7] = [
+pub const TARGETS: [(&str, Target); 8] = [
     ("scenario_toml", scenario_toml),
     ("scenario_json", scenario_json),
     ("terrain_spec", terrain_spec),
     ("esri_ascii", esri_ascii),
     ("geotiff", geotiff_raster),
+    ("png_heightmap", png_heightmap),
     ("poses_csv", poses_csv),
     ("settle_plan", settle_plan),
 ];
@@ -149,9 +150,78 @@ pub fn esri_ascii(data: &[u8]) {
     }
 }
 
-/// A GeoTIFF raster.
+/// The window of a grid's middle half (a quarter of its area), if it has one.
+fn middle_window(grid: &Grid) -> Option<Window> {
+    let Domain::Rect {
+        x_min,
+        x_max,
+        y_min,
+        y_max,
+    } = grid.geometry().domain()
+    else {
+        return None;
+    };
+    let (dx, dy) = (x_max - x_min, y_max - y_min);
+    Window::new(
+        x_min + 0.25 * dx,
+        x_max - 0.25 * dx,
+        y_min + 0.25 * dy,
+        y_max - 0.25 * dy,
+    )
+    .ok()
+}
+
+/// A window read must be the matching part of the whole read (same heights, bit for bit).
+fn check_window(whole: &Grid, part: Result<Grid, roughtraj::terrain::GridIoError>) {
+    let part = part.unwrap_or_else(|e| panic!("the whole grid reads but its window fails: {e}"));
+    let (g, p) = (whole.geometry(), part.geometry());
+    let ci = ((p.origin_x - g.origin_x) / g.spacing_x).round() as usize;
+    let rj = ((p.origin_y - g.origin_y) / g.spacing_y).round() as usize;
+    for j in 0..p.nrows {
+        for i in 0..p.ncols {
+            let (a, b) = (part.node_height(i, j), whole.node_height(ci + i, rj + j));
+            assert_eq!(
+                a.map(f64::to_bits),
+                b.map(f64::to_bits),
+                "window node ({i}, {j})"
+            );
+        }
+    }
+}
+
+/// A GeoTIFF raster; when it reads, its middle window must read as the matching part.
 pub fn geotiff_raster(data: &[u8]) {
     if let Ok(grid) = geotiff::read_with(Cursor::new(data), &FUZZ_LIMITS) {
+        if let Some(w) = middle_window(&grid) {
+            check_window(
+                &grid,
+                geotiff::read_window_with(Cursor::new(data), &w, &FUZZ_LIMITS),
+            );
+        }
+        check_grid(grid);
+    }
+}
+
+/// A PNG heightmap (with a fixed sidecar); when it reads, its middle window must read as the
+/// matching part.
+pub fn png_heightmap(data: &[u8]) {
+    let sidecar = png::Sidecar {
+        cell_size: Some(0.5),
+        cell_size_x: None,
+        cell_size_y: None,
+        origin_x: 10.0,
+        origin_y: -3.0,
+        scale: 0.01,
+        offset: -100.0,
+        nodata: Some(0),
+    };
+    if let Ok(grid) = png::read_with(Cursor::new(data), &sidecar, None, &FUZZ_LIMITS) {
+        if let Some(w) = middle_window(&grid) {
+            check_window(
+                &grid,
+                png::read_with(Cursor::new(data), &sidecar, Some(&w), &FUZZ_LIMITS),
+            );
+        }
         check_grid(grid);
     }
 }

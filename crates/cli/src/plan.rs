@@ -763,7 +763,13 @@ pub fn prepare_trajectory_with(
 /// The grid files a terrain spec reads (resolved against `base_dir`).
 pub fn grid_files(spec: &TerrainSpec, base_dir: &Path, out: &mut Vec<PathBuf>) {
     match spec {
-        TerrainSpec::Grid { path, .. } => out.push(base_dir.join(path)),
+        TerrainSpec::Grid { path, .. } => {
+            let path = base_dir.join(path);
+            if extension(&path).as_deref() == Some("png") {
+                out.push(roughtraj::terrain::io::png::sidecar_path(&path));
+            }
+            out.push(path);
+        }
         TerrainSpec::Sum { terms } => {
             for t in terms {
                 grid_files(t, base_dir, out);

@@ -43,7 +43,7 @@ pub fn load_terrain(
     };
     let ext = extension(path);
     let spec: TerrainSpec = match ext.as_deref() {
-        Some("asc" | "tif" | "tiff") => {
+        Some("asc" | "tif" | "tiff" | "png") => {
             let grid = read_grid_file_with(path, limits).map_err(|source| CliError::Grid {
                 path: path.to_path_buf(),
                 source: Box::new(source),
@@ -454,6 +454,9 @@ pub fn run(args: &SettleArgs, limits: &ReadLimits) -> Result<(), CliError> {
     if let Some(out) = &args.out {
         let mut inputs = Inputs::default();
         inputs.add(&args.terrain);
+        if extension(&args.terrain).as_deref() == Some("png") {
+            inputs.add(&roughtraj::terrain::io::png::sidecar_path(&args.terrain));
+        }
         inputs.add(&args.poses);
         inputs.check_output(out)?;
     }

@@ -34,7 +34,10 @@ pub fn info_text(
     use std::fmt::Write as _;
     let mut out = String::new();
     let _ = writeln!(out, "file          {}", path.display());
-    if matches!(extension(path).as_deref(), Some("asc" | "tif" | "tiff")) {
+    if matches!(
+        extension(path).as_deref(),
+        Some("asc" | "tif" | "tiff" | "png")
+    ) {
         let grid = read_grid_file_with(path, limits).map_err(|source| CliError::Grid {
             path: path.to_path_buf(),
             source: Box::new(source),
@@ -133,6 +136,9 @@ pub fn sample(args: &TerrainSampleArgs, limits: &ReadLimits) -> Result<(), CliEr
     if let Some(out) = &args.out {
         let mut inputs = Inputs::default();
         inputs.add(&args.file);
+        if extension(&args.file).as_deref() == Some("png") {
+            inputs.add(&roughtraj::terrain::io::png::sidecar_path(&args.file));
+        }
         inputs.add(&args.points);
         inputs.check_output(out)?;
     }

@@ -641,3 +641,114 @@ fn terrain_sample_gives_heights_and_gradients_north_up() {
     }
     assert!(t.rows[2][t.col("error")].contains("outside"));
 }
+
+// ---- 7. Real DEM files: GDAL GeoTIFFs, PNG heightmaps, windows ------------------------------
+
+fn gdal_fixture(name: &str) -> PathBuf {
+    workspace()
+        .join("crates/terrain/tests/fixtures/gdal")
+        .join(name)
+}
+
+#[test]
+fn a_south_up_gdal_geotiff_samples_as_gdal_reads_it() {
+    // From expected.txt (gdallocationinfo): pixel (5, 6) of f32_south_up.tif, centred at
+    // (500011, 4100013), holds 102.285713195801; pixel (0, 0) at (500001, 4100001) holds 100.
+    let dir = tmpdir("rel-gdal-south-up");
+    let points = write(&dir, "p.csv", "x,y\n500011,4100013\n500001,4100001\n");
+    let (code, stdout, stderr) = outcome(&run(&[
+        "terrain",
+        "sample",
+        s(&gdal_fixture("f32_south_up.tif")),
+        "--points",
+        s(&points),
+        "--interpolation",
+        "bilinear",
+    ]));
+    assert_eq!(code, 0, "{stderr}");
+    let z: Vec<f64> = stdout
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(z.len(), 2, "{stdout}");
+    assert!((z[0] - 102.285713195801).abs() < 1e-9, "{stdout}");
+    assert_eq!(z[1], 100.0, "{stdout}");
+}
+
+#[test]
+fn a_rotated_geotiff_is_refused_with_a_hint() {
+    let (code, _, stderr) = outcome(&run(&["terrain", "info", s(&gdal_fixture("rotated.tif"))]));
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("rotated") && stderr.contains("gdalwarp"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_png_heightmap_with_its_sidecar_is_a_terrain_and_the_sidecar_an_input() {
+    let dir = tmpdir("rel-png");
+    let png = dir.join("site.png");
+    // A 12 × 9 16-bit PNG written by gdal_translate (the fuzz corpus).
+    std::fs::copy(workspace().join("fuzz/corpus/png_heightmap/u16.png"), &png).unwrap();
+    let sidecar = write(
+        &dir,
+        "site.png.toml",
+        "cell_size = 0.5\norigin_x = 10.0\norigin_y = 20.0\nscale = 0.01\noffset = -5.0\n",
+    );
+    let (code, stdout, stderr) = outcome(&run(&["terrain", "info", s(&png)]));
+    assert_eq!(code, 0, "{stderr}");
+    for needle in [
+        "12 columns × 9 rows = 108 nodes",
+        "x ∈ [10, 15.5] m, y ∈ [20, 24] m",
+    ] {
+        assert!(stdout.contains(needle), "{needle}: {stdout}");
+    }
+    // The sidecar is an input: `--out` may not overwrite it.
+    let points = write(&dir, "p.csv", "x,y\n11,21\n");
+    let before = std::fs::read(&sidecar).unwrap();
+    let (code, _, stderr) = outcome(&run(&[
+        "terrain",
+        "sample",
+        s(&png),
+        "--points",
+        s(&points),
+        "--out",
+        s(&sidecar),
+    ]));
+    assert_eq!(code, 1, "{stderr}");
+    assert_eq!(std::fs::read(&sidecar).unwrap(), before);
+    // Without its sidecar the message says what is needed.
+    std::fs::remove_file(&sidecar).unwrap();
+    let (code, _, stderr) = outcome(&run(&["terrain", "info", s(&png)]));
+    assert_eq!(code, 1);
+    assert!(
+        stderr.contains("site.png.toml") && stderr.contains("cell_size"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_terrain_spec_window_loads_part_of_a_grid_under_a_small_cell_limit() {
+    let dir = tmpdir("rel-window");
+    std::fs::copy(gdal_fixture("f32_tiled_lzw.tif"), dir.join("dem.tif")).unwrap();
+    let whole = write(
+        &dir,
+        "whole.toml",
+        "kind = \"grid\"\npath = \"dem.tif\"\ninterpolation = \"bilinear\"\n",
+    );
+    let part = write(
+        &dir,
+        "part.toml",
+        "kind = \"grid\"\npath = \"dem.tif\"\ninterpolation = \"bilinear\"\nwindow = { x_min = 500020.0, x_max = 500026.0, y_min = 4100010.0, y_max = 4100012.0 }\n",
+    );
+    let limit = ["--max-grid-cells", "100"];
+    let (code, _, stderr) = outcome(&run(&[&["terrain", "info", s(&whole)][..], &limit].concat()));
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("--max-grid-cells"), "{stderr}");
+    let (code, stdout, stderr) =
+        outcome(&run(&[&["terrain", "info", s(&part)][..], &limit].concat()));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("x ∈ [500015, 500031] m"), "{stdout}");
+}
