@@ -16,8 +16,8 @@ Tasks:
                        Python package: staged from the workspace build, pytest in target/python-venv,
                        `maturin sdist` (the packaging metadata)
                        (ROUGHTRAJ_SKIP_PYTHON=1 skips that part; ROUGHTRAJ_PYTHON picks the interpreter)
-  browser              only the browser test: build the demo's and a `roughtraj view` page and
-                       drive them in headless Chromium (needs Debian's chromium and
+  browser              only the browser test: write the view pages (plans of every vehicle preset,
+                       lattices: crates/view/web/test/suite.mjs) and drive them in headless Chromium (needs Debian's chromium and
                        `npm ci --prefix crates/view/web/test`; ROUGHTRAJ_SKIP_BROWSER=1 skips it
                        explicitly, never under CI)
   python               the Python part of `test` alone (venv, staged package, pytest, sdist)
@@ -336,31 +336,16 @@ fn browser() -> Result<(), String> {
         .map_err(|e| format!("browser: cannot create {}: {e}", out.display()))?;
     let path = |p: &str| out.join(p).display().to_string();
     let roughtraj = workspace_artifacts()?.join("roughtraj");
-    let cli = |step: &str, args: &[&str]| run(step, &roughtraj, args, &[]);
-    // The demo's page (plan --view's code path), and a page from `roughtraj view PLAN.json` of a
-    // grid (bounded map) scenario.
-    cli("browser: demo", &["demo", "--out-dir", &path("demo")])?;
-    let grid = root.join("examples/grid.toml").display().to_string();
-    cli(
-        "browser: plan",
-        &["plan", &grid, "--out", &path("grid.json")],
-    )?;
-    cli(
-        "browser: plan",
-        &["plan", &grid, "--out", &path("grid.csv")],
-    )?;
-    cli(
-        "browser: view",
-        &["view", &path("grid.json"), "--out", &path("grid.html")],
-    )?;
+    // The test writes its pages with the CLI (crates/view/web/test/suite.mjs: the demo's page,
+    // `roughtraj view` of plans and lattices, every vehicle preset) and drives them.
     let script = test_dir.join("browser.mjs").display().to_string();
     eprintln!("xtask [browser]: node {script}");
     let started = Instant::now();
     let status = Command::new("node")
         .arg(&script)
         .args(["--screenshots", &path("screenshots")])
-        .args([&path("demo/crater.html"), &path("demo/trajectory-3d.csv")])
-        .args([&path("grid.html"), &path("grid.csv")])
+        .args(["--roughtraj", &roughtraj.display().to_string()])
+        .args(["--work", &path("pages")])
         .env("CHROMIUM", &chromium)
         .status()
         .map_err(|e| format!("browser: could not start node (install Node.js): {e}"))?;

@@ -68,7 +68,7 @@ pub enum Command {
     /// Run the paper's crater example with built-in defaults and write its files and plot.
     #[command(after_help = DEMO_HELP)]
     Demo(DemoArgs),
-    /// Write the 3D view of a plan file: one self-contained HTML page (opens offline).
+    /// Write the 3D view of a plan or lattice file: one self-contained HTML page (opens offline).
     #[command(after_help = VIEW_HELP)]
     View(ViewArgs),
     /// Inspect a terrain file: its size, cell, bounds and heights, or its heights at points.
@@ -88,13 +88,22 @@ const VIEW_HELP: &str = "\
 Example:
   roughtraj plan examples/crater.toml --out plan.json
   roughtraj view plan.json --out view.html
+  roughtraj lattice examples/lattice-rocky7-hills.toml --format json --out hills.json
+  roughtraj view hills.json --out hills.html
 
-PLAN.json is a plan written by `roughtraj plan SCENARIO --out FILE.json`; its terrain comes from
-the scenario named in its report (or beside it, or --scenario FILE). The page inlines three.js,
-its script and the data: it makes no network request. It shows the terrain (height-shaded, with
-contours), the rover (Rocky 7's rockers, bogies and wheels at each sample's joint angles) driving
-the 3D path, the start and goal; drag to orbit, right-drag to pan, wheel to zoom. `plan --view`
-and `demo` also draw the 2D (flat-ground) solution's path.
+PLAN.json is a plan written by `roughtraj plan SCENARIO --out FILE.json`; its terrain and vehicle
+come from the scenario named in its report (or beside it, or --scenario FILE). The page inlines
+three.js, its script and the data: it makes no network request. It shows the terrain
+(height-shaded, with contours), the rover (its vehicle file's geometry: a rocker-bogie's rockers,
+bogies and wheels at each sample's joint angles, or a rigid chassis; lifted wheels highlighted)
+driving the 3D path, coloured by the stability margin and red where a hazard limit is violated,
+the start and goal; drag to orbit, right-drag to pan, wheel to zoom. `plan --view` and `demo`
+also draw the 2D (flat-ground) solution's path.
+
+LATTICE.json is a lattice written by `roughtraj lattice SPEC --out FILE.json` (Nav2's or ours) or
+a terrain-aware set (`--format json`; its terrain file is found beside the lattice file, or
+relative to --scenario SPEC): its primitives, a control choosing the start heading, feasible
+ones blue and infeasible ones red.
 
 Exit codes:
   0 ok, 1 bad input (unreadable plan or scenario) or cannot write the page, 2 usage.";
@@ -102,13 +111,15 @@ Exit codes:
 /// Arguments of `roughtraj view`.
 #[derive(Debug, Args)]
 pub struct ViewArgs {
-    /// The plan file (.json from `roughtraj plan --out`).
-    #[arg(value_name = "PLAN.json")]
+    /// The plan file (.json from `roughtraj plan --out`) or a lattice (.json from
+    /// `roughtraj lattice --out`).
+    #[arg(value_name = "PLAN.json|LATTICE.json")]
     pub input: PathBuf,
     /// The page to write (.html).
     #[arg(long, value_name = "FILE.html")]
     pub out: PathBuf,
-    /// The plan's scenario, if not found where its report says.
+    /// The plan's scenario, if not found where its report says; for a terrain-aware lattice,
+    /// its spec (the terrain file is relative to it).
     #[arg(long, value_name = "SCENARIO")]
     pub scenario: Option<PathBuf>,
 }

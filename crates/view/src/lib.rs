@@ -35,10 +35,10 @@
 //! use roughtraj_actuator::{Actuation, BodyVelocity};
 //! use roughtraj_forward::{PolynomialControls, SimOptions, Simulator, StartState};
 //! use roughtraj_suspension::{
-//!     ContactModel, PlanarPose, RockerBogie, RockerBogieGeometry, SettleOptions, Settler,
+//!     ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler,
 //! };
 //! use roughtraj_terrain::Wave;
-//! use roughtraj_view::{Scene, ViewOptions, render_html};
+//! use roughtraj_view::{Rover, Scene, ViewOptions, render_html};
 //!
 //! let ground = Wave::new(0.05, 1.5, 0.0, 0.0, 0.0)?;
 //! let settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default());
@@ -47,16 +47,17 @@
 //! let controls = PolynomialControls::cubic_linear(0.5, 0.0, [0.0; 4], 2.0)?;
 //! let trajectory = sim.simulate_trajectory(&ground, &start, &controls, None)?;
 //!
-//! let geometry = RockerBogieGeometry::rocky7();
+//! let rover = Rover::rocky7();
 //! let scene = Scene {
 //!     title: "Rocky 7 over a wave",
 //!     terrain: &ground,
-//!     rover: &geometry,
+//!     rover: &rover,
 //!     trajectory: &trajectory,
 //!     flat_solution: None,
 //!     flat_on_terrain: None,
 //!     start: PlanarPose { x: 0.0, y: 0.0, yaw: 0.0 },
 //!     goal: PlanarPose { x: 1.0, y: 0.0, yaw: 0.0 },
+//!     hazards: None,
 //! };
 //! let html = render_html(&scene, &ViewOptions::default())?;
 //! assert!(html.starts_with("<!DOCTYPE html>"));
@@ -64,14 +65,20 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod hazards;
+mod lattice;
 mod mesh;
 mod page;
+mod rover;
 
+pub use hazards::{FLAG_BITS, PathHazards};
+pub use lattice::{LatticePath, LatticeScene};
 pub use mesh::{HeightMesh, Region, nice_contour_interval};
 pub use page::THREE_VERSION;
+pub use rover::{RigidWheel, Rover, RoverShape};
 
 use roughtraj_forward::Trajectory;
-use roughtraj_suspension::{PlanarPose, RockerBogieGeometry};
+use roughtraj_suspension::PlanarPose;
 use roughtraj_terrain::Terrain;
 
 /// Everything a view shows.
@@ -81,8 +88,8 @@ pub struct Scene<'a> {
     pub title: &'a str,
     /// The terrain, sampled into the mesh.
     pub terrain: &'a dyn Terrain,
-    /// The rover's geometry (Rocky 7 and its kin; other vehicles come with vehicle files).
-    pub rover: &'a RockerBogieGeometry,
+    /// The vehicle drawn: a rocker-bogie (either bogie position) or a rigid chassis.
+    pub rover: &'a Rover,
     /// The trajectory the rover drives (the 3D solution); every sample must carry its settled
     /// configuration (joint angles).
     pub trajectory: &'a Trajectory,
@@ -95,6 +102,9 @@ pub struct Scene<'a> {
     pub start: PlanarPose,
     /// The goal posture (world frame).
     pub goal: PlanarPose,
+    /// The hazards of each sample of `trajectory` (the path is coloured by them, the readout
+    /// shows them, lifted wheels are highlighted); None draws the path in one colour.
+    pub hazards: Option<&'a PathHazards>,
 }
 
 /// How finely the view samples the terrain, and how much of it it shows.
@@ -147,6 +157,31 @@ pub enum ViewError {
         /// The value.
         value: f64,
     },
+    /// A lattice view with no primitive to draw.
+    #[error("the lattice has no primitives to view; build one with `roughtraj lattice SPEC`")]
+    EmptyLattice,
+    /// A primitive's heading index is not one of the lattice's headings.
+    #[error(
+        "primitive {trajectory_id} names a heading beyond the lattice's {headings}; the lattice file is inconsistent"
+    )]
+    HeadingIndex {
+        /// The primitive.
+        trajectory_id: usize,
+        /// How many headings the lattice has.
+        headings: usize,
+    },
+    /// A hazard column does not have one value per trajectory sample.
+    #[error(
+        "the hazards' `{field}` has {len} values but the trajectory {samples}; give one per sample (and one gap per wheel)"
+    )]
+    HazardColumns {
+        /// The column of [`PathHazards`].
+        field: &'static str,
+        /// Its length.
+        len: usize,
+        /// The number expected.
+        samples: usize,
+    },
     /// An option is out of range.
     #[error("view option `{field}`: {reason}")]
     InvalidOption {
@@ -179,5 +214,18 @@ pub enum ViewError {
 /// bad options, or a region with no terrain data.
 pub fn render_html(scene: &Scene<'_>, options: &ViewOptions) -> Result<String, ViewError> {
     let data = page::ViewData::new(scene, options)?;
+    page::assemble(scene.title, &data)
+}
+
+/// Builds the page of a lattice: its primitives over the terrain, a start-heading control.
+///
+/// # Errors
+/// [`ViewError`] for a lattice without primitives, a heading index out of range, non-finite
+/// points, bad options, or a region with no terrain data.
+pub fn render_lattice_html(
+    scene: &LatticeScene<'_>,
+    options: &ViewOptions,
+) -> Result<String, ViewError> {
+    let data = lattice::LatticeViewData::new(scene, options)?;
     page::assemble(scene.title, &data)
 }

@@ -3,7 +3,6 @@
 
 use base64::Engine as _;
 use roughtraj_forward::Trajectory;
-use roughtraj_suspension::{RockerBogie, RockerBogieGeometry};
 use roughtraj_terrain::Terrain;
 use serde::Serialize;
 
@@ -40,7 +39,7 @@ struct Posture {
 }
 
 #[derive(Debug, Serialize)]
-struct TerrainData {
+pub(crate) struct TerrainData {
     x0: f64,
     y0: f64,
     dx: f64,
@@ -54,12 +53,6 @@ struct TerrainData {
     /// Little-endian u16 heights, row-major (y rows of x), base64.
     heights_u16le_base64: String,
     contour_interval_m: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct RoverData<'a> {
-    kind: &'static str,
-    geometry: &'a RockerBogieGeometry,
 }
 
 /// The animated trajectory, column by column (exact f64 values).
@@ -86,9 +79,10 @@ type Path = Vec<Option<[f64; 3]>>;
 #[derive(Debug, Serialize)]
 pub(crate) struct ViewData<'a> {
     format: &'static str,
+    kind: &'static str,
     title: &'a str,
     terrain: TerrainData,
-    rover: RoverData<'a>,
+    rover: crate::rover::RoverData<'a>,
     trajectory: TrajectoryData,
     /// The 2D solution as the flat planner predicts it, draped on the terrain.
     flat_solution: Option<Path>,
@@ -96,9 +90,12 @@ pub(crate) struct ViewData<'a> {
     flat_on_terrain: Option<Path>,
     start: Posture,
     goal: Posture,
+    /// The hazards per sample (colour of the path, readout rows, lifted wheels).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    hazards: Option<crate::hazards::HazardData<'a>>,
 }
 
-fn finite(what: &'static str, value: f64) -> Result<f64, ViewError> {
+pub(crate) fn finite(what: &'static str, value: f64) -> Result<f64, ViewError> {
     if value.is_finite() {
         Ok(value)
     } else {
@@ -108,8 +105,11 @@ fn finite(what: &'static str, value: f64) -> Result<f64, ViewError> {
 
 impl<'a> ViewData<'a> {
     pub(crate) fn new(scene: &Scene<'a>, options: &ViewOptions) -> Result<Self, ViewError> {
-        RockerBogie::new(*scene.rover)?;
+        scene.rover.validate()?;
         let trajectory = trajectory_data(scene.trajectory)?;
+        if let Some(h) = scene.hazards {
+            h.check(trajectory.t.len())?;
+        }
         let terrain = scene.terrain;
         let flat_solution = scene.flat_solution.map(|t| draped(t, terrain));
         let flat_on_terrain = scene.flat_on_terrain.map(|t| {
@@ -162,17 +162,16 @@ impl<'a> ViewData<'a> {
         };
         Ok(Self {
             format: "roughtraj-view/1",
+            kind: "plan",
             title: scene.title,
             terrain: terrain_data(&mesh),
-            rover: RoverData {
-                kind: "rocker_bogie",
-                geometry: scene.rover,
-            },
+            rover: scene.rover.data(),
             trajectory,
             flat_solution,
             flat_on_terrain,
             start: posture(start),
             goal: posture(goal),
+            hazards: scene.hazards.map(crate::hazards::HazardData::new),
         })
     }
 }
@@ -250,7 +249,7 @@ fn draped(t: &Trajectory, terrain: &dyn Terrain) -> Path {
         .collect()
 }
 
-fn terrain_data(mesh: &HeightMesh) -> TerrainData {
+pub(crate) fn terrain_data(mesh: &HeightMesh) -> TerrainData {
     let (z_min, z_step, k) = mesh.quantised();
     let (_, z_max) = mesh.height_range();
     let bytes: Vec<u8> = k.iter().flat_map(|v| v.to_le_bytes()).collect();
@@ -309,7 +308,7 @@ fn json_for_script<T: Serialize>(value: &T) -> Result<String, ViewError> {
     Ok(text.replace('<', "\\u003c"))
 }
 
-pub(crate) fn assemble(title: &str, data: &ViewData<'_>) -> Result<String, ViewError> {
+pub(crate) fn assemble<T: Serialize>(title: &str, data: &T) -> Result<String, ViewError> {
     #[derive(Serialize)]
     struct ImportMap {
         imports: std::collections::BTreeMap<&'static str, String>,

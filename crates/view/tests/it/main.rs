@@ -8,7 +8,7 @@ use roughtraj_suspension::{
     ContactModel, PlanarPose, RockerBogie, RockerBogieGeometry, SettleOptions, Settler,
 };
 use roughtraj_terrain::{Crater, Domain, Terrain};
-use roughtraj_view::{Scene, ViewError, ViewOptions, render_html};
+use roughtraj_view::{Rover, RoverShape, Scene, ViewError, ViewOptions, render_html};
 use serde_json::Value;
 
 /// The paper's §6.1 crater, from `examples/crater.toml`.
@@ -36,7 +36,7 @@ fn drive(terrain: &dyn Terrain) -> Trajectory {
 
 fn scene<'a>(
     terrain: &'a dyn Terrain,
-    geometry: &'a RockerBogieGeometry,
+    geometry: &'a Rover,
     t: &'a Trajectory,
 ) -> Scene<'a> {
     Scene {
@@ -52,6 +52,7 @@ fn scene<'a>(
             y: 5.0,
             yaw: 1.0,
         },
+        hazards: None,
     }
 }
 
@@ -73,7 +74,7 @@ fn page_data(html: &str) -> Value {
 #[test]
 fn the_page_is_self_contained_and_names_no_address() {
     let ground = crater();
-    let geometry = RockerBogieGeometry::rocky7();
+    let geometry = Rover::rocky7();
     let t = drive(&ground);
     let html = render_html(&scene(&ground, &geometry, &t), &ViewOptions::default()).expect("page");
     // No external resource of any kind, and no address to fetch one from: the vendored modules
@@ -122,7 +123,7 @@ fn the_page_is_self_contained_and_names_no_address() {
 #[test]
 fn the_samples_are_the_trajectory_s_exact_values() {
     let ground = crater();
-    let geometry = RockerBogieGeometry::rocky7();
+    let geometry = Rover::rocky7();
     let t = drive(&ground);
     let html = render_html(&scene(&ground, &geometry, &t), &ViewOptions::default()).expect("page");
     let d = page_data(&html);
@@ -152,7 +153,8 @@ fn the_samples_are_the_trajectory_s_exact_values() {
     // The rover geometry is the model's.
     let g: RockerBogieGeometry =
         serde_json::from_value(d["rover"]["geometry"].clone()).expect("geometry");
-    assert_eq!(g, geometry);
+    assert_eq!(g, RockerBogieGeometry::rocky7());
+    assert_eq!(d["rover"]["wheel_order"], serde_json::json!(["f", "m", "r"]));
     // The draped 2D path lies on the terrain.
     for p in d["flat_solution"].as_array().expect("path") {
         let p: [f64; 3] = serde_json::from_value(p.clone()).expect("a point");
@@ -163,7 +165,7 @@ fn the_samples_are_the_trajectory_s_exact_values() {
 #[test]
 fn the_terrain_heights_decode_to_the_terrain_within_half_a_quantum() {
     let ground = crater();
-    let geometry = RockerBogieGeometry::rocky7();
+    let geometry = Rover::rocky7();
     let t = drive(&ground);
     let html = render_html(&scene(&ground, &geometry, &t), &ViewOptions::default()).expect("page");
     let d = page_data(&html)["terrain"].clone();
@@ -222,7 +224,7 @@ fn a_bounded_map_is_clipped_and_its_no_data_is_marked() {
         panic!("grid: {grid:?}")
     };
     let map = GridTerrain::new(grid, Interpolation::Bilinear);
-    let rover = RockerBogieGeometry::rocky7();
+    let rover = Rover::rocky7();
     let mut s = scene(&map, &rover, &t);
     s.flat_solution = None;
     let options = ViewOptions {
@@ -257,7 +259,7 @@ fn a_bounded_map_is_clipped_and_its_no_data_is_marked() {
 #[test]
 fn flat_mode_trajectories_and_empty_ones_are_refused_with_the_reason() {
     let ground = crater();
-    let geometry = RockerBogieGeometry::rocky7();
+    let geometry = Rover::rocky7();
     let mut t = drive(&ground);
     t.samples[3].configuration = None;
     assert_eq!(
@@ -271,9 +273,190 @@ fn flat_mode_trajectories_and_empty_ones_are_refused_with_the_reason() {
     );
     let t = drive(&ground);
     let mut bad = geometry;
-    bad.wheel_radius_m = -1.0;
+    if let RoverShape::RockerBogie { geometry, .. } = &mut bad.shape {
+        geometry.wheel_radius_m = -1.0;
+    }
     assert!(matches!(
         render_html(&scene(&ground, &bad, &t), &ViewOptions::default()),
         Err(ViewError::NonFinite { .. })
     ));
+}
+
+/// Hazards of `t`'s samples, made up so that each column is recognisable; sample 5 violates.
+fn made_up_hazards(t: &Trajectory) -> roughtraj_view::PathHazards {
+    let n = t.samples.len();
+    roughtraj_view::PathHazards {
+        stability_margin_rad: (0..n).map(|i| 0.5 - 0.001 * i as f64).collect(),
+        clearance_m: (0..n)
+            .map(|i| if i == 2 { f64::INFINITY } else { 0.1 })
+            .collect(),
+        joint_margin_rad: (0..n)
+            .map(|i| if i == 3 { f64::NEG_INFINITY } else { 0.7 })
+            .collect(),
+        lifted_wheels: (0..n).map(|i| if i == 4 { f64::NAN } else { 0.0 }).collect(),
+        flags: (0..n).map(|i| if i == 5 { 2 } else { 0 }).collect(),
+        wheel_gaps_m: (0..n).map(|_| vec![0.0; 6]).collect(),
+        wheel_names: ["lf", "lm", "lr", "rf", "rm", "rr"].map(String::from).to_vec(),
+        lift_tolerance_m: 1e-3,
+        limits: roughtraj_suspension::hazard::HazardLimits {
+            max_pitch_rad: Some(0.2),
+            ..Default::default()
+        },
+    }
+}
+
+#[test]
+fn hazards_reach_the_page_exactly_with_their_infinities_spelled_out() {
+    let ground = crater();
+    let rover = Rover::rocky7();
+    let t = drive(&ground);
+    let h = made_up_hazards(&t);
+    let mut s = scene(&ground, &rover, &t);
+    s.hazards = Some(&h);
+    let d = page_data(&render_html(&s, &ViewOptions::default()).expect("page"));
+    let hz = &d["hazards"];
+    // JavaScript's Number() reads these strings back as ±Infinity and NaN.
+    assert_eq!(hz["clearance"][2], "Infinity");
+    assert_eq!(hz["joint_margin"][3], "-Infinity");
+    assert_eq!(hz["lifted_wheels"][4], "NaN");
+    assert_eq!(hz["stability_margin"][7].as_f64(), Some(0.5 - 0.007));
+    assert_eq!(hz["hazard_flags"][5], 2);
+    assert_eq!(hz["hazard_flags"][6], 0);
+    assert_eq!(hz["limits"]["max_pitch_rad"], 0.2);
+    assert_eq!(hz["wheel_names"][0], "lf");
+    // Without hazards the page has none (one colour for the path).
+    let d = page_data(&render_html(&scene(&ground, &rover, &t), &ViewOptions::default()).unwrap());
+    assert!(d.get("hazards").is_none());
+}
+
+#[test]
+fn hazards_of_the_wrong_length_are_refused() {
+    let ground = crater();
+    let rover = Rover::rocky7();
+    let t = drive(&ground);
+    let mut h = made_up_hazards(&t);
+    h.flags.pop();
+    let mut s = scene(&ground, &rover, &t);
+    s.hazards = Some(&h);
+    let e = render_html(&s, &ViewOptions::default()).unwrap_err();
+    assert!(
+        matches!(e, ViewError::HazardColumns { field: "flags", .. }),
+        "{e}"
+    );
+    let mut h = made_up_hazards(&t);
+    h.wheel_gaps_m[3].pop();
+    s.hazards = Some(&h);
+    assert!(matches!(
+        render_html(&s, &ViewOptions::default()),
+        Err(ViewError::HazardColumns { .. })
+    ));
+}
+
+#[test]
+fn a_rigid_chassis_and_a_front_bogie_are_described_to_the_page() {
+    let ground = crater();
+    let t = drive(&ground);
+    let rigid = Rover {
+        name: "cart".to_string(),
+        shape: RoverShape::Rigid {
+            wheels: vec![
+                roughtraj_view::RigidWheel {
+                    name: "front".to_string(),
+                    centre_m: [0.5, 0.0, 0.0],
+                    radius_m: 0.1,
+                },
+                roughtraj_view::RigidWheel {
+                    name: "left".to_string(),
+                    centre_m: [0.0, 0.2, 0.0],
+                    radius_m: 0.12,
+                },
+            ],
+        },
+        wheel_width_m: Some(0.05),
+        body_boxes: Vec::new(),
+    };
+    let d = page_data(&render_html(&scene(&ground, &rigid, &t), &ViewOptions::default()).unwrap());
+    assert_eq!(d["rover"]["kind"], "rigid");
+    assert_eq!(d["rover"]["wheels"][1]["name"], "left");
+    assert_eq!(d["rover"]["wheels"][1]["radius_m"], 0.12);
+    assert_eq!(d["rover"]["wheel_width_m"], 0.05);
+    // A front bogie: the rocker's wheel is the rear one, the bogie's the front and middle.
+    let mut osr = Rover::rocky7();
+    if let RoverShape::RockerBogie { bogie_front, .. } = &mut osr.shape {
+        *bogie_front = true;
+    }
+    let d = page_data(&render_html(&scene(&ground, &osr, &t), &ViewOptions::default()).unwrap());
+    assert_eq!(d["rover"]["wheel_order"], serde_json::json!(["r", "f", "m"]));
+    // Rocky 7's body box is the hazard model's.
+    assert_eq!(d["rover"]["body_boxes"][0]["half_extents_m"], serde_json::json!([0.2, 0.15, 0.05]));
+    // A bad wheel is refused.
+    let mut bad = rigid.clone();
+    if let RoverShape::Rigid { wheels } = &mut bad.shape {
+        wheels[0].radius_m = 0.0;
+    }
+    assert!(matches!(
+        render_html(&scene(&ground, &bad, &t), &ViewOptions::default()),
+        Err(ViewError::NonFinite { .. })
+    ));
+}
+
+#[test]
+fn a_lattice_page_carries_every_primitive_and_its_headings() {
+    use roughtraj_view::{LatticePath, LatticeScene, render_lattice_html};
+    let ground = crater();
+    let headings = [0.0, std::f64::consts::FRAC_PI_2];
+    let prim = |id: usize, start: usize, feasible: bool| LatticePath {
+        trajectory_id: id,
+        start_heading: start,
+        end_heading: 1 - start,
+        feasible: Some(feasible),
+        status: Some(if feasible { "feasible" } else { "over_limit" }.to_string()),
+        points: vec![[0.0, 0.0, 0.1], [0.5, 0.1 * id as f64, 0.2]],
+    };
+    let primitives = [prim(0, 0, true), prim(1, 0, false), prim(2, 1, true)];
+    let scene = LatticeScene {
+        title: "lattice",
+        terrain: &ground,
+        terrain_aware: true,
+        heading_angles: &headings,
+        primitives: &primitives,
+    };
+    let html = render_lattice_html(&scene, &ViewOptions::default()).expect("page");
+    let d = page_data(&html);
+    assert_eq!(d["kind"], "lattice");
+    assert_eq!(d["lattice"]["primitives"].as_array().map(Vec::len), Some(3));
+    assert_eq!(d["lattice"]["primitives"][1]["feasible"], false);
+    assert_eq!(d["lattice"]["primitives"][1]["status"], "over_limit");
+    assert_eq!(d["lattice"]["heading_angles"][1], std::f64::consts::FRAC_PI_2);
+    assert!(d.get("trajectory").is_none());
+    // A heading index beyond the headings, and an empty lattice, are refused.
+    let wrong = [LatticePath {
+        start_heading: 2,
+        ..prim(7, 0, true)
+    }];
+    let e = render_lattice_html(
+        &LatticeScene {
+            primitives: &wrong,
+            ..scene
+        },
+        &ViewOptions::default(),
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        ViewError::HeadingIndex {
+            trajectory_id: 7,
+            headings: 2
+        }
+    );
+    assert_eq!(
+        render_lattice_html(
+            &LatticeScene {
+                primitives: &[],
+                ..scene
+            },
+            &ViewOptions::default()
+        ),
+        Err(ViewError::EmptyLattice)
+    );
 }
