@@ -253,7 +253,9 @@ fn hazards_of(
         return None;
     }
     let value = |s: &serde_json::Map<String, serde_json::Value>, key: &str, null: f64| {
-        s.get(key).and_then(serde_json::Value::as_f64).unwrap_or(null)
+        s.get(key)
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or(null)
     };
     Some(PathHazards {
         stability_margin_rad: samples
@@ -425,7 +427,9 @@ fn run_lattice(args: &ViewArgs, value: &serde_json::Value) -> Result<(), CliErro
         path: input.clone(),
         message,
     };
-    let parse = |v: Option<&serde_json::Value>, what: &str| -> Result<serde_json::Value, CliError> {
+    let parse = |v: Option<&serde_json::Value>,
+                 what: &str|
+     -> Result<serde_json::Value, CliError> {
         v.cloned().ok_or_else(|| {
             bad(format!(
                 "a lattice file without `{what}`; give a file written by `roughtraj lattice SPEC --out FILE.json`"
@@ -450,8 +454,7 @@ fn run_lattice(args: &ViewArgs, value: &serde_json::Value) -> Result<(), CliErro
     };
     let rows: Option<Vec<TerrainRowJson>> = match value.get("terrain") {
         Some(v) if !v.is_null() => Some(
-            serde_json::from_value(v.clone())
-                .map_err(|e| bad(format!("the terrain rows: {e}")))?,
+            serde_json::from_value(v.clone()).map_err(|e| bad(format!("the terrain rows: {e}")))?,
         ),
         _ => None,
     };

@@ -34,11 +34,7 @@ fn drive(terrain: &dyn Terrain) -> Trajectory {
         .expect("drives on the crater")
 }
 
-fn scene<'a>(
-    terrain: &'a dyn Terrain,
-    geometry: &'a Rover,
-    t: &'a Trajectory,
-) -> Scene<'a> {
+fn scene<'a>(terrain: &'a dyn Terrain, geometry: &'a Rover, t: &'a Trajectory) -> Scene<'a> {
     Scene {
         title: "crater <test> & co",
         terrain,
@@ -154,7 +150,10 @@ fn the_samples_are_the_trajectory_s_exact_values() {
     let g: RockerBogieGeometry =
         serde_json::from_value(d["rover"]["geometry"].clone()).expect("geometry");
     assert_eq!(g, RockerBogieGeometry::rocky7());
-    assert_eq!(d["rover"]["wheel_order"], serde_json::json!(["f", "m", "r"]));
+    assert_eq!(
+        d["rover"]["wheel_order"],
+        serde_json::json!(["f", "m", "r"])
+    );
     // The draped 2D path lies on the terrain.
     for p in d["flat_solution"].as_array().expect("path") {
         let p: [f64; 3] = serde_json::from_value(p.clone()).expect("a point");
@@ -293,10 +292,14 @@ fn made_up_hazards(t: &Trajectory) -> roughtraj_view::PathHazards {
         joint_margin_rad: (0..n)
             .map(|i| if i == 3 { f64::NEG_INFINITY } else { 0.7 })
             .collect(),
-        lifted_wheels: (0..n).map(|i| if i == 4 { f64::NAN } else { 0.0 }).collect(),
+        lifted_wheels: (0..n)
+            .map(|i| if i == 4 { f64::NAN } else { 0.0 })
+            .collect(),
         flags: (0..n).map(|i| if i == 5 { 2 } else { 0 }).collect(),
         wheel_gaps_m: (0..n).map(|_| vec![0.0; 6]).collect(),
-        wheel_names: ["lf", "lm", "lr", "rf", "rm", "rr"].map(String::from).to_vec(),
+        wheel_names: ["lf", "lm", "lr", "rf", "rm", "rr"]
+            .map(String::from)
+            .to_vec(),
         lift_tolerance_m: 1e-3,
         limits: roughtraj_suspension::hazard::HazardLimits {
             max_pitch_rad: Some(0.2),
@@ -386,9 +389,15 @@ fn a_rigid_chassis_and_a_front_bogie_are_described_to_the_page() {
         *bogie_front = true;
     }
     let d = page_data(&render_html(&scene(&ground, &osr, &t), &ViewOptions::default()).unwrap());
-    assert_eq!(d["rover"]["wheel_order"], serde_json::json!(["r", "f", "m"]));
+    assert_eq!(
+        d["rover"]["wheel_order"],
+        serde_json::json!(["r", "f", "m"])
+    );
     // Rocky 7's body box is the hazard model's.
-    assert_eq!(d["rover"]["body_boxes"][0]["half_extents_m"], serde_json::json!([0.2, 0.15, 0.05]));
+    assert_eq!(
+        d["rover"]["body_boxes"][0]["half_extents_m"],
+        serde_json::json!([0.2, 0.15, 0.05])
+    );
     // A bad wheel is refused.
     let mut bad = rigid.clone();
     if let RoverShape::Rigid { wheels } = &mut bad.shape {
@@ -427,7 +436,10 @@ fn a_lattice_page_carries_every_primitive_and_its_headings() {
     assert_eq!(d["lattice"]["primitives"].as_array().map(Vec::len), Some(3));
     assert_eq!(d["lattice"]["primitives"][1]["feasible"], false);
     assert_eq!(d["lattice"]["primitives"][1]["status"], "over_limit");
-    assert_eq!(d["lattice"]["heading_angles"][1], std::f64::consts::FRAC_PI_2);
+    assert_eq!(
+        d["lattice"]["heading_angles"][1],
+        std::f64::consts::FRAC_PI_2
+    );
     assert!(d.get("trajectory").is_none());
     // A heading index beyond the headings, and an empty lattice, are refused.
     let wrong = [LatticePath {
