@@ -217,7 +217,10 @@ fn python() -> Result<(), String> {
         "pytest",
         &python,
         &["-m", "pytest", "-q", "-p", "no:cacheprovider", &tests],
-        &[("ROUGHTRAJ_CLI", cli.as_path()), ("PYTHONPATH", staged.as_path())],
+        &[
+            ("ROUGHTRAJ_CLI", cli.as_path()),
+            ("PYTHONPATH", staged.as_path()),
+        ],
     )?;
     let manifest = root.join("crates/python/Cargo.toml");
     let manifest = manifest.to_string_lossy().into_owned();
@@ -226,13 +229,7 @@ fn python() -> Result<(), String> {
     run(
         "maturin sdist",
         &bin.join("maturin"),
-        &[
-            "sdist",
-            "--manifest-path",
-            &manifest,
-            "--out",
-            &sdist_arg,
-        ],
+        &["sdist", "--manifest-path", &manifest, "--out", &sdist_arg],
         &[("VIRTUAL_ENV", venv.as_path())],
     )
 }
