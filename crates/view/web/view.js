@@ -511,8 +511,9 @@ function buildRover(rd) {
     link: new THREE.MeshLambertMaterial({ color: COLORS.link }),
     wheel: new THREE.MeshLambertMaterial({ color: COLORS.wheel }),
     lifted: new THREE.MeshLambertMaterial({ color: COLORS.lifted, emissive: COLORS.lifted, emissiveIntensity: 0.35 }),
-    body: new THREE.MeshLambertMaterial({ color: COLORS.body }),
-    nose: new THREE.MeshLambertMaterial({ color: COLORS.nose }),
+    // The body see-through, so that the wheels under a wide chassis (and a lifted one) show.
+    body: new THREE.MeshLambertMaterial({ color: COLORS.body, transparent: true, opacity: 0.7 }),
+    nose: new THREE.MeshLambertMaterial({ color: COLORS.nose, transparent: true, opacity: 0.85 }),
   };
   const body = new THREE.Group();
   body.rotation.order = 'ZYX'; // R = Rz(yaw)·Ry(pitch)·Rx(roll)
