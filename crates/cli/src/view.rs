@@ -36,7 +36,7 @@ fn vehicle_model(spec: &VehicleSpec, base: &Path, source: &Path) -> Result<Vehic
 pub fn rover_of(model: &VehicleModel) -> Rover {
     let shape = match (&model.rocker_bogie, &model.file.suspension) {
         (Some(geometry), SuspensionSpec::RockerBogie(spec)) => RoverShape::RockerBogie {
-            geometry: *geometry,
+            geometry: Box::new(*geometry),
             bogie_front: spec.bogie == BogiePosition::Front,
         },
         _ => RoverShape::Rigid {

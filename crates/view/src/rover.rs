@@ -25,7 +25,7 @@ pub enum RoverShape {
     /// bogie (rotated by `bogie_left` / `bogie_right`) with two.
     RockerBogie {
         /// The geometry in [`RockerBogie`]'s own terms (its "front wheel" is the rocker's).
-        geometry: RockerBogieGeometry,
+        geometry: Box<RockerBogieGeometry>,
         /// The bogie is ahead of the rocker pivot (JPL's Open Source Rover): the rocker's wheel
         /// is then the rear one and the bogie's carry the front and middle names.
         bogie_front: bool,
@@ -58,7 +58,7 @@ impl Rover {
         Self {
             name: "rocky7".to_string(),
             shape: RoverShape::RockerBogie {
-                geometry: RockerBogieGeometry::rocky7(),
+                geometry: Box::new(RockerBogieGeometry::rocky7()),
                 bogie_front: false,
             },
             wheel_width_m: None,
@@ -70,7 +70,7 @@ impl Rover {
     pub(crate) fn validate(&self) -> Result<(), ViewError> {
         match &self.shape {
             RoverShape::RockerBogie { geometry, .. } => {
-                RockerBogie::new(*geometry)?;
+                RockerBogie::new(**geometry)?;
             }
             RoverShape::Rigid { wheels } => {
                 if wheels.is_empty() {
@@ -117,7 +117,7 @@ impl Rover {
                 };
                 (
                     "rocker_bogie",
-                    Some(geometry),
+                    Some(&**geometry),
                     Some(order),
                     None,
                     geometry.wheel_radius_m,

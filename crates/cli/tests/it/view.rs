@@ -144,10 +144,7 @@ fn a_violating_rigid_rover_s_page_carries_its_hazard_flags() {
     let flags: Vec<f64> = (0..table.rows.len())
         .map(|i| table.num(i, "hazard_flags"))
         .collect();
-    assert!(
-        flags.iter().any(|f| *f == 2.0),
-        "the pitch limit is violated"
-    );
+    assert!(flags.contains(&2.0), "the pitch limit is violated");
     for p in [&page, &viewed] {
         let d = page_data(&std::fs::read_to_string(p).unwrap());
         assert_eq!(d["rover"]["kind"], "rigid", "{}", p.display());
