@@ -5,14 +5,21 @@
 //! - the terrain as a lit, height-shaded mesh with contour lines, sampled on a regular grid of at
 //!   most [`ViewOptions::max_mesh_side`] cells a side over the region the plan covers and a
 //!   margin around it;
-//! - the rover as its real suspension geometry (a [`RockerBogieGeometry`]: body, rockers, bogies
-//!   and wheels), posed at every sample of the trajectory from the sample's settled
+//! - the rover as its real geometry (a [`Rover`]: a rocker-bogie's body, rockers, bogies and
+//!   wheels, with the bogie behind or ahead of the rocker pivot, or a rigid chassis' wheels; the
+//!   body's collision boxes), posed at every sample of the trajectory from the sample's settled
 //!   configuration — world pose (x, y, z), attitude R = Rz(yaw)·Ry(pitch)·Rx(roll) and joint
-//!   angles — and animated along it (play/pause, a time slider, a speed choice);
+//!   angles — and animated along it (play/pause, a time slider, a speed choice); lifted wheels
+//!   are highlighted;
+//! - the hazards of each sample ([`PathHazards`]): the 3D path coloured by the stability margin,
+//!   red where a limit is violated, and the values in the readout;
 //! - the 3D path, the 2D (flat-ground) solution's path draped on the terrain, that solution
 //!   driven on the real terrain, and the start and goal postures;
 //! - orbit / pan / zoom with the mouse, a reset-view button, and a readout of t, x, y, z, roll,
 //!   pitch, yaw and the joint angles of the sample at the slider.
+//!
+//! [`render_lattice_html`] draws a lattice instead ([`LatticeScene`]): its primitives over the
+//! terrain, chosen by start heading, feasible and infeasible ones in two colours.
 //!
 //! # How the rover is posed
 //! The page builds the rover as a scene-graph hierarchy that mirrors the suspension model: the
