@@ -5,14 +5,21 @@
 //! - the terrain as a lit, height-shaded mesh with contour lines, sampled on a regular grid of at
 //!   most [`ViewOptions::max_mesh_side`] cells a side over the region the plan covers and a
 //!   margin around it;
-//! - the rover as its real suspension geometry (a [`RockerBogieGeometry`]: body, rockers, bogies
-//!   and wheels), posed at every sample of the trajectory from the sample's settled
+//! - the rover as its real geometry (a [`Rover`]: a rocker-bogie's body, rockers, bogies and
+//!   wheels, with the bogie behind or ahead of the rocker pivot, or a rigid chassis' wheels; the
+//!   body's collision boxes), posed at every sample of the trajectory from the sample's settled
 //!   configuration — world pose (x, y, z), attitude R = Rz(yaw)·Ry(pitch)·Rx(roll) and joint
-//!   angles — and animated along it (play/pause, a time slider, a speed choice);
+//!   angles — and animated along it (play/pause, a time slider, a speed choice); lifted wheels
+//!   are highlighted;
+//! - the hazards of each sample ([`PathHazards`]): the 3D path coloured by the stability margin,
+//!   red where a limit is violated, and the values in the readout;
 //! - the 3D path, the 2D (flat-ground) solution's path draped on the terrain, that solution
 //!   driven on the real terrain, and the start and goal postures;
 //! - orbit / pan / zoom with the mouse, a reset-view button, and a readout of t, x, y, z, roll,
 //!   pitch, yaw and the joint angles of the sample at the slider.
+//!
+//! [`render_lattice_html`] draws a lattice instead ([`LatticeScene`]): its primitives over the
+//! terrain, chosen by start heading, feasible and infeasible ones in two colours.
 //!
 //! # How the rover is posed
 //! The page builds the rover as a scene-graph hierarchy that mirrors the suspension model: the
@@ -35,10 +42,10 @@
 //! use roughtraj_actuator::{Actuation, BodyVelocity};
 //! use roughtraj_forward::{PolynomialControls, SimOptions, Simulator, StartState};
 //! use roughtraj_suspension::{
-//!     ContactModel, PlanarPose, RockerBogie, RockerBogieGeometry, SettleOptions, Settler,
+//!     ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler,
 //! };
 //! use roughtraj_terrain::Wave;
-//! use roughtraj_view::{Scene, ViewOptions, render_html};
+//! use roughtraj_view::{Rover, Scene, ViewOptions, render_html};
 //!
 //! let ground = Wave::new(0.05, 1.5, 0.0, 0.0, 0.0)?;
 //! let settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default());
@@ -47,16 +54,17 @@
 //! let controls = PolynomialControls::cubic_linear(0.5, 0.0, [0.0; 4], 2.0)?;
 //! let trajectory = sim.simulate_trajectory(&ground, &start, &controls, None)?;
 //!
-//! let geometry = RockerBogieGeometry::rocky7();
+//! let rover = Rover::rocky7();
 //! let scene = Scene {
 //!     title: "Rocky 7 over a wave",
 //!     terrain: &ground,
-//!     rover: &geometry,
+//!     rover: &rover,
 //!     trajectory: &trajectory,
 //!     flat_solution: None,
 //!     flat_on_terrain: None,
 //!     start: PlanarPose { x: 0.0, y: 0.0, yaw: 0.0 },
 //!     goal: PlanarPose { x: 1.0, y: 0.0, yaw: 0.0 },
+//!     hazards: None,
 //! };
 //! let html = render_html(&scene, &ViewOptions::default())?;
 //! assert!(html.starts_with("<!DOCTYPE html>"));
@@ -64,14 +72,20 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod hazards;
+mod lattice;
 mod mesh;
 mod page;
+mod rover;
 
+pub use hazards::{FLAG_BITS, PathHazards};
+pub use lattice::{LatticePath, LatticeScene};
 pub use mesh::{HeightMesh, Region, nice_contour_interval};
 pub use page::THREE_VERSION;
+pub use rover::{RigidWheel, Rover, RoverShape};
 
 use roughtraj_forward::Trajectory;
-use roughtraj_suspension::{PlanarPose, RockerBogieGeometry};
+use roughtraj_suspension::PlanarPose;
 use roughtraj_terrain::Terrain;
 
 /// Everything a view shows.
@@ -81,8 +95,8 @@ pub struct Scene<'a> {
     pub title: &'a str,
     /// The terrain, sampled into the mesh.
     pub terrain: &'a dyn Terrain,
-    /// The rover's geometry (Rocky 7 and its kin; other vehicles come with vehicle files).
-    pub rover: &'a RockerBogieGeometry,
+    /// The vehicle drawn: a rocker-bogie (either bogie position) or a rigid chassis.
+    pub rover: &'a Rover,
     /// The trajectory the rover drives (the 3D solution); every sample must carry its settled
     /// configuration (joint angles).
     pub trajectory: &'a Trajectory,
@@ -95,6 +109,9 @@ pub struct Scene<'a> {
     pub start: PlanarPose,
     /// The goal posture (world frame).
     pub goal: PlanarPose,
+    /// The hazards of each sample of `trajectory` (the path is coloured by them, the readout
+    /// shows them, lifted wheels are highlighted); None draws the path in one colour.
+    pub hazards: Option<&'a PathHazards>,
 }
 
 /// How finely the view samples the terrain, and how much of it it shows.
@@ -147,6 +164,31 @@ pub enum ViewError {
         /// The value.
         value: f64,
     },
+    /// A lattice view with no primitive to draw.
+    #[error("the lattice has no primitives to view; build one with `roughtraj lattice SPEC`")]
+    EmptyLattice,
+    /// A primitive's heading index is not one of the lattice's headings.
+    #[error(
+        "primitive {trajectory_id} names a heading beyond the lattice's {headings}; the lattice file is inconsistent"
+    )]
+    HeadingIndex {
+        /// The primitive.
+        trajectory_id: usize,
+        /// How many headings the lattice has.
+        headings: usize,
+    },
+    /// A hazard column does not have one value per trajectory sample.
+    #[error(
+        "the hazards' `{field}` has {len} values but the trajectory {samples}; give one per sample (and one gap per wheel)"
+    )]
+    HazardColumns {
+        /// The column of [`PathHazards`].
+        field: &'static str,
+        /// Its length.
+        len: usize,
+        /// The number expected.
+        samples: usize,
+    },
     /// An option is out of range.
     #[error("view option `{field}`: {reason}")]
     InvalidOption {
@@ -179,5 +221,18 @@ pub enum ViewError {
 /// bad options, or a region with no terrain data.
 pub fn render_html(scene: &Scene<'_>, options: &ViewOptions) -> Result<String, ViewError> {
     let data = page::ViewData::new(scene, options)?;
+    page::assemble(scene.title, &data)
+}
+
+/// Builds the page of a lattice: its primitives over the terrain, a start-heading control.
+///
+/// # Errors
+/// [`ViewError`] for a lattice without primitives, a heading index out of range, non-finite
+/// points, bad options, or a region with no terrain data.
+pub fn render_lattice_html(
+    scene: &LatticeScene<'_>,
+    options: &ViewOptions,
+) -> Result<String, ViewError> {
+    let data = lattice::LatticeViewData::new(scene, options)?;
     page::assemble(scene.title, &data)
 }
