@@ -5,6 +5,15 @@
 /// Every message says what was wrong and how to fix it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ActuatorError {
+    /// A steered wheel was marked as not driven.
+    #[error(
+        "wheel {index} steers but is not driven: a free steered wheel is not modelled (it would \
+         constrain only its direction); mark it driven, or make it a fixed wheel"
+    )]
+    UndrivenSteeredWheel {
+        /// The wheel's index in the layout.
+        index: usize,
+    },
     /// Derivatives were asked of a model that cannot propagate them.
     #[error(
         "this actuation model cannot propagate exact derivatives (tangents); use a \

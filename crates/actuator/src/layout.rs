@@ -3,10 +3,14 @@
 use crate::{ActuatorError, BodyVelocity};
 use std::f64::consts::FRAC_PI_2;
 
-/// One wheel: its contact point in the body plane and whether it steers.
+/// One wheel: its contact point in the body plane, whether it steers and whether it drives.
 ///
 /// A fixed wheel rolls along body x; a steered wheel rolls along its steering angle δ (rad,
-/// positive to the left, about body z).
+/// positive to the left, about body z). A fixed wheel that is not driven rolls freely at
+/// whatever speed the body gives it, so it imposes nothing on the body velocity: inverse rate
+/// kinematics leaves its equation out. (A steered wheel must be driven: a free steered wheel
+/// would constrain only the direction of its contact velocity, which this least-squares model
+/// does not express; [`WheelLayout::new`] refuses it.)
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Wheel {
@@ -17,6 +21,17 @@ pub struct Wheel {
     /// Whether the wheel has a steering actuator.
     #[serde(default)]
     pub steered: bool,
+    /// Whether the wheel has a drive (default true).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub driven: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 impl Wheel {
@@ -27,6 +42,7 @@ impl Wheel {
             x_m,
             y_m,
             steered: false,
+            driven: true,
         }
     }
 
@@ -37,6 +53,16 @@ impl Wheel {
             x_m,
             y_m,
             steered: true,
+            driven: true,
+        }
+    }
+
+    /// This wheel without a drive (a fixed wheel rolling freely).
+    #[must_use]
+    pub const fn undriven(self) -> Self {
+        Self {
+            driven: false,
+            ..self
         }
     }
 }
@@ -104,12 +130,13 @@ const BACKWARD_RATIO_MIN: f64 = 4.978_996_250_514_79e-17;
 const SINGULAR_RELATIVE: f64 = 1e-12;
 
 impl WheelLayout {
-    /// Validate a layout: at least one wheel, finite positions, and wheels that determine
-    /// (v, ω) by least squares (a property of the positions alone, whatever the steering).
+    /// Validate a layout: at least one wheel, finite positions, every steered wheel driven,
+    /// and driven wheels that determine (v, ω) by least squares (a property of the positions
+    /// alone, whatever the steering).
     ///
     /// # Errors
     /// [`ActuatorError::EmptyLayout`], [`ActuatorError::NonFiniteWheelPosition`],
-    /// [`ActuatorError::Unobservable`].
+    /// [`ActuatorError::UndrivenSteeredWheel`], [`ActuatorError::Unobservable`].
     pub fn new(wheels: Vec<Wheel>) -> Result<Self, ActuatorError> {
         if wheels.is_empty() {
             return Err(ActuatorError::EmptyLayout);
@@ -122,6 +149,9 @@ impl WheelLayout {
                     y_m: w.y_m,
                 });
             }
+            if w.steered && !w.driven {
+                return Err(ActuatorError::UndrivenSteeredWheel { index });
+            }
         }
         let (layout, det, scale) = Self::build(wheels);
         if det.is_nan() || det <= SINGULAR_RELATIVE * scale {
@@ -132,11 +162,12 @@ impl WheelLayout {
 
     /// Precompute the inverse of the normal matrix N = Σ aᵀa over the wheel equations. The
     /// rows a do not depend on the steering angles (a steered wheel contributes (1, −y) and
-    /// (0, x), a fixed wheel (1, −y)), so N is a property of the layout alone.
+    /// (0, x), a driven fixed wheel (1, −y), an undriven fixed wheel nothing), so N is a
+    /// property of the layout alone.
     /// Returns the layout, det N and N₁₁·N₂₂.
     fn build(wheels: Vec<Wheel>) -> (Self, f64, f64) {
         let (mut n11, mut n12, mut n22) = (0.0, 0.0, 0.0);
-        for w in &wheels {
+        for w in wheels.iter().filter(|w| w.driven) {
             n11 += 1.0;
             n12 -= w.y_m;
             n22 += w.y_m * w.y_m;
@@ -342,9 +373,12 @@ impl WheelLayout {
         *r2 += -w.y_m * bx + w.x_m * by;
     }
 
-    /// [`WheelLayout::accumulate`] for a fixed wheel.
+    /// [`WheelLayout::accumulate`] for a fixed wheel (nothing for an undriven one).
     #[inline(always)]
     pub(crate) fn accumulate_fixed(w: &Wheel, s: f64, r1: &mut f64, r2: &mut f64) {
+        if !w.driven {
+            return;
+        }
         *r1 += s;
         *r2 -= w.y_m * s;
     }
@@ -387,6 +421,9 @@ impl WheelLayout {
         let BodyVelocity { v, omega } = body;
         let mut sum_sq = 0.0;
         for (i, w) in self.wheels.iter().enumerate() {
+            if !w.driven {
+                continue;
+            }
             let (s, c, sn) = motion(i);
             let ex = v - omega * w.y_m - if w.steered { s * c } else { s };
             sum_sq += ex * ex;

@@ -626,8 +626,10 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                 for d in 0..nd {
                     let s_dot = keep_dot[d] * y + keep * output_dot[d];
                     wt.speed[d] = s_dot;
-                    r1_dot[d] += s_dot;
-                    r2_dot[d] -= w.y_m * s_dot;
+                    if w.driven {
+                        r1_dot[d] += s_dot;
+                        r2_dot[d] -= w.y_m * s_dot;
+                    }
                 }
                 WheelLayout::accumulate_fixed(w, ws.speed_mps, &mut r1, &mut r2);
                 continue;
@@ -744,7 +746,7 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                     let by_dot = wt.speed[d] * ws.sin_steer;
                     r1_dot[d] += bx_dot;
                     r2_dot[d] += -w.y_m * bx_dot + w.x_m * by_dot;
-                } else {
+                } else if w.driven {
                     r1_dot[d] += wt.speed[d];
                     r2_dot[d] -= w.y_m * wt.speed[d];
                 }

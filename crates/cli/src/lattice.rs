@@ -28,13 +28,15 @@ Examples:
   roughtraj lattice examples/lattice-rocky7-hills.toml --out hills.csv --plot hills.svg
   roughtraj lattice SPEC --shard 0/2 --out part0.json   (and 1/2 -> part1.json), then
   roughtraj lattice SPEC --merge part0.json --merge part1.json --out lattice.json
+  roughtraj lattice SPEC --resume run.d --out lattice.json   (again after an interruption)
   roughtraj lattice examples/lattice-rocky7-lut.toml --format lut --out table.json  # lookup table
 
 Formats (--format, default from the --out extension): nav2 (.json on flat ground: Nav2 Smac
 State Lattice `lattice_filepath`), sbpl (.mprim), csv (our table: one row per primitive, or per
 start cell and primitive on terrain), json (ours: spec, primitives with poses and controls,
 terrain rows with paths; the default for .json with a terrain). nav2 and sbpl are flat-ground
-formats. lut (JSON, or CSV with a .csv --out): a lookup table of solved flat goals over the
+formats. `[motion] reverse = true` adds reverse primitives (sbpl, csv, json; Nav2 reverses
+forward primitives itself). lut (JSON, or CSV with a .csv --out): a lookup table of solved flat goals over the
 spec's [lut] axes, for seeding solves (roughtraj_lattice::lut::Lut::seed). The spec is
 documented in docs/lattice.md.
 
@@ -82,6 +84,13 @@ pub struct LatticeArgs {
     /// Merge shard files (repeat for each) into the final output instead of solving.
     #[arg(long, value_name = "SHARD.json")]
     pub merge: Vec<PathBuf>,
+    /// Keep the run's shards in DIR as they are solved; run the same command again after an
+    /// interruption and the shards already there are reused.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["merge", "shard"])]
+    pub resume: Option<PathBuf>,
+    /// Number of shards of a --resume run (default 16).
+    #[arg(long, value_name = "N", requires = "resume")]
+    pub chunks: Option<usize>,
 }
 
 fn spec_error(path: &Path, source: LatticeError) -> CliError {
@@ -167,7 +176,7 @@ fn civil_date(days: i64) -> String {
 pub fn run(args: &LatticeArgs) -> Result<(), CliError> {
     let spec = LatticeSpec::from_path(&args.spec).map_err(|e| spec_error(&args.spec, e))?;
     let terrain_mode = spec.terrain.is_some();
-    let format = resolve_format(args, terrain_mode)?;
+    let format = resolve_format(args, terrain_mode, spec.motion.reverse)?;
     if let Some(p) = &args.plot {
         crate::plot::check_extension(p)?;
     }
@@ -197,7 +206,20 @@ pub fn run(args: &LatticeArgs) -> Result<(), CliError> {
         visible: std::io::stderr().is_terminal(),
     };
     let started = Instant::now();
-    let result = if args.merge.is_empty() {
+    let result = if let Some(dir) = &args.resume {
+        let chunks = args.chunks.unwrap_or(16);
+        pool.install(|| roughtraj_lattice::resume::run_resumable(&problem, dir, chunks, &bar))
+            .map(|(output, report)| {
+                println!(
+                    "resume {}: {} of {} shards reused, {} solved",
+                    dir.display(),
+                    report.reused,
+                    report.chunks,
+                    report.solved
+                );
+                output
+            })
+    } else if args.merge.is_empty() {
         pool.install(|| roughtraj_lattice::run(&problem, shard, &bar))
     } else {
         let shards = args
@@ -341,7 +363,11 @@ fn problem_terrain(problem: &LatticeProblem, base: &Path) -> Option<std::sync::A
     problem.spec().terrain.as_ref()?.build(base).ok()
 }
 
-fn resolve_format(args: &LatticeArgs, terrain: bool) -> Result<LatticeFormat, CliError> {
+fn resolve_format(
+    args: &LatticeArgs,
+    terrain: bool,
+    reverse: bool,
+) -> Result<LatticeFormat, CliError> {
     let from_ext = args
         .out
         .as_ref()
@@ -369,6 +395,12 @@ fn resolve_format(args: &LatticeArgs, terrain: bool) -> Result<LatticeFormat, Cl
         return Err(CliError::InvalidScenario {
             path: args.spec.clone(),
             message: "nav2 and sbpl are flat-ground formats; a terrain set is written as csv or json (remove [terrain] for a planner file)".to_string(),
+        });
+    }
+    if reverse && format == LatticeFormat::Nav2 {
+        return Err(CliError::InvalidScenario {
+            path: args.spec.clone(),
+            message: roughtraj_lattice::output::NAV2_REVERSE_MESSAGE.to_string(),
         });
     }
     Ok(format)
@@ -404,6 +436,12 @@ fn summarize(lattice: &Lattice, set: Option<&TerrainSet>, elapsed: f64, workers:
         "flat solves  {} (representative headings), {} converged, {} feasible, {} kept; {} images by symmetry, re-simulated (max deviation {:.1e})",
         s.solved, s.converged, s.feasible, s.kept, s.mirrored, s.max_mirror_deviation
     );
+    if s.reversed > 0 {
+        println!(
+            "reverse      {} reverse primitives (SBPL cost ×{}), re-simulated against the point reflection of their forward ones (max deviation {:.1e})",
+            s.reversed, lattice.reverse_cost_multiplier, s.max_reverse_deviation
+        );
+    }
     println!(
         "limits       steering {:.1}° (turning radius {:.3} m)",
         lattice.limits.max_steer_rad.to_degrees(),

@@ -281,12 +281,12 @@ fn show(args: &ShowArgs) -> Result<(), CliError> {
         "wheels       (body frame at zero joint angles, m; layout: the rate kinematics' x, y)"
     );
     println!(
-        "             {:<6} {:>9} {:>9} {:>9} {:>7} {:>7} {:>6} {:>9} {:>9}",
-        "name", "x", "y", "z", "radius", "width", "steers", "layout x", "layout y"
+        "             {:<6} {:>9} {:>9} {:>9} {:>7} {:>7} {:>6} {:>9} {:>9} {:>6}",
+        "name", "x", "y", "z", "radius", "width", "steers", "layout x", "layout y", "drives"
     );
     for w in &model.wheels {
         println!(
-            "             {:<6} {:>9.5} {:>9.5} {:>9.5} {:>7.4} {:>7.4} {:>6} {:>9.5} {:>9.5}",
+            "             {:<6} {:>9.5} {:>9.5} {:>9.5} {:>7.4} {:>7.4} {:>6} {:>9.5} {:>9.5} {:>6}",
             w.name,
             w.centre_m[0],
             w.centre_m[1],
@@ -295,7 +295,8 @@ fn show(args: &ShowArgs) -> Result<(), CliError> {
             w.width_m,
             if w.steered { "yes" } else { "no" },
             w.layout_xy_m[0],
-            w.layout_xy_m[1]
+            w.layout_xy_m[1],
+            if w.driven { "yes" } else { "no" }
         );
     }
     let xs = model.wheels.iter().map(|w| w.centre_m[0]);

@@ -13,7 +13,9 @@ use roughtraj::terrain::{Plane, Terrain};
 use roughtraj::{SharedSuspension, Vehicle};
 
 use crate::headings::{Assignment, GridSymmetry, HeadingSet, angle_diff, assign, normalize_0_2pi};
-use crate::primitive::{ControlRecord, Metrics, Primitive, min_turning_radius, resample};
+use crate::primitive::{
+    ControlRecord, Direction, Metrics, Primitive, min_turning_radius, resample,
+};
 use crate::spec::{EndsSpec, HeadingSpec, LatticeSpec};
 use crate::{LatticeError, Progress, Shard};
 
@@ -118,6 +120,14 @@ pub struct LatticeStats {
     pub mirrored: usize,
     /// Largest deviation of a mirrored primitive from its re-simulation, m or rad.
     pub max_mirror_deviation: f64,
+    /// Reverse primitives (`motion.reverse`), each re-simulated and checked against the point
+    /// reflection of its forward counterpart.
+    #[serde(default)]
+    pub reversed: usize,
+    /// Largest deviation of a reverse primitive from the reflection of its forward one, m or
+    /// rad.
+    #[serde(default)]
+    pub max_reverse_deviation: f64,
 }
 
 /// A finished flat lattice.
@@ -139,13 +149,28 @@ pub struct Lattice {
     pub turning_radius_m: f64,
     /// The limits every primitive meets.
     pub limits: Limits,
-    /// The primitives, sorted by start heading.
+    /// SBPL `additionalactioncostmult` of the reverse primitives (1 without any).
+    #[serde(default = "one")]
+    pub reverse_cost_multiplier: u32,
+    /// The primitives, sorted by start heading (per heading the forward ones, then their
+    /// reverse counterparts in the same order).
     pub primitives: Vec<Primitive>,
     /// Counts.
     pub stats: LatticeStats,
 }
 
+fn one() -> u32 {
+    1
+}
+
 impl Lattice {
+    /// Whether the lattice holds reverse primitives.
+    pub fn has_reverse(&self) -> bool {
+        self.primitives
+            .iter()
+            .any(|p| p.direction == Direction::Reverse)
+    }
+
     /// Number of primitives per start heading.
     pub fn counts_per_heading(&self) -> Vec<usize> {
         let mut counts = vec![0; self.heading_angles.len()];
@@ -348,18 +373,37 @@ impl LatticeProblem {
 
     /// The start state of a flat primitive from heading `h` at the origin.
     fn flat_start(&self, h: usize) -> StartState {
-        let m = self.spec.motion;
+        self.flat_start_in(h, Direction::Forward)
+    }
+
+    /// The start state of a flat primitive from heading `h` at the origin driving `direction`.
+    fn flat_start_in(&self, h: usize, direction: Direction) -> StartState {
         StartState::new(
             PlanarPose {
                 x: 0.0,
                 y: 0.0,
                 yaw: self.headings.angle(h),
             },
-            BodyVelocity::new(m.start_speed_m_s, m.start_yaw_rate_rad_s),
+            self.start_velocity(direction),
         )
     }
 
-    /// The goal, relative to a start at heading `h`, of end state `end` (cells, heading index).
+    /// The start velocity of a primitive driving `direction`: (±v0, ω0).
+    pub fn start_velocity(&self, direction: Direction) -> BodyVelocity {
+        let m = self.spec.motion;
+        BodyVelocity::new(direction.sign() * m.start_speed_m_s, m.start_yaw_rate_rad_s)
+    }
+
+    /// The goal, relative to a start at heading `h`, of end state `end` (cells, heading index)
+    /// reached driving `direction` (terminal speed ±v_f).
+    pub fn relative_goal_in(&self, h: usize, end: [i64; 3], direction: Direction) -> Goal {
+        let mut goal = self.relative_goal(h, end);
+        goal.v *= direction.sign();
+        goal
+    }
+
+    /// The goal, relative to a start at heading `h`, of end state `end` (cells, heading index),
+    /// driving forward.
     pub fn relative_goal(&self, h: usize, end: [i64; 3]) -> Goal {
         let res = self.spec.grid.resolution_m;
         let theta = self.headings.angle(h);
@@ -505,10 +549,16 @@ impl LatticeProblem {
                 let kept = kept_by_rep[a.representative].as_deref().unwrap_or(&[]);
                 let mut sim = self.flat_simulator()?;
                 let mut out = Vec::with_capacity(kept.len());
+                // The forward motions, kept for the reverse primitives' check.
+                let reverse = self.spec.motion.reverse;
+                let mut forward_motions: Vec<Trajectory> = Vec::new();
                 let (mut mirrored, mut deviation) = (0usize, 0.0_f64);
                 for s in kept {
-                    let p = if a.symmetry == GridSymmetry::IDENTITY {
-                        self.primitive(h, s.end, &s.controls, &s.trajectory, a, s.iterations)
+                    let (p, motion) = if a.symmetry == GridSymmetry::IDENTITY {
+                        (
+                            self.primitive(h, s.end, &s.controls, &s.trajectory, a, s.iterations),
+                            reverse.then(|| s.trajectory.clone()),
+                        )
                     } else {
                         let (dx, dy) = a.symmetry.cell(s.end[0], s.end[1]);
                         let end = [dx, dy, a.heading_map[s.end[2] as usize] as i64];
@@ -555,7 +605,8 @@ impl LatticeProblem {
                             });
                         }
                         mirrored += 1;
-                        self.primitive(h, end, &controls, &traj, a, s.iterations)
+                        let p = self.primitive(h, end, &controls, &traj, a, s.iterations);
+                        (p, reverse.then_some(traj))
                     };
                     if let Some(why) = self.limits.violation(&p.metrics) {
                         return Err(LatticeError::SymmetryCheck {
@@ -565,16 +616,32 @@ impl LatticeProblem {
                         });
                     }
                     out.push(p);
+                    forward_motions.extend(motion);
                 }
-                Ok((out, mirrored, deviation))
+                let (backward, reverse_deviation) = if reverse {
+                    self.reverse_primitives(h, &out, &forward_motions, a, &mut sim)?
+                } else {
+                    (Vec::new(), 0.0)
+                };
+                let reversed = backward.len();
+                out.extend(backward);
+                Ok(HeadingOutcome {
+                    primitives: out,
+                    mirrored,
+                    deviation,
+                    reversed,
+                    reverse_deviation,
+                })
             })
             .collect();
         let mut primitives = Vec::new();
         for item in per_heading {
-            let (mut p, m, d) = item?;
-            stats.mirrored += m;
-            stats.max_mirror_deviation = stats.max_mirror_deviation.max(d);
-            primitives.append(&mut p);
+            let mut o = item?;
+            stats.mirrored += o.mirrored;
+            stats.max_mirror_deviation = stats.max_mirror_deviation.max(o.deviation);
+            stats.reversed += o.reversed;
+            stats.max_reverse_deviation = stats.max_reverse_deviation.max(o.reverse_deviation);
+            primitives.append(&mut o.primitives);
         }
         for (id, p) in primitives.iter_mut().enumerate() {
             p.trajectory_id = id;
@@ -594,6 +661,11 @@ impl LatticeProblem {
             ],
             turning_radius_m: min_turning_radius(self.wheels(), self.limits.max_steer_rad),
             limits: self.limits,
+            reverse_cost_multiplier: if self.spec.motion.reverse {
+                self.spec.motion.reverse_cost_multiplier()
+            } else {
+                1
+            },
             primitives,
             stats,
         };
@@ -606,6 +678,64 @@ impl LatticeProblem {
             });
         }
         Ok(lattice)
+    }
+
+    /// The reverse counterparts of heading `h`'s forward primitives `forward` (with their
+    /// simulated motions): controls [`ControlRecord::reversed`], end cell (−dx, −dy), the same
+    /// end heading. Each is re-simulated from its own (backward) start; the motion must be the
+    /// point reflection of the forward one within [`MIRROR_TOLERANCE`], end on its end state
+    /// within the tolerances, and be feasible. Returns them and the largest deviation.
+    fn reverse_primitives(
+        &self,
+        h: usize,
+        forward: &[Primitive],
+        motions: &[Trajectory],
+        a: &Assignment,
+        sim: &mut Simulator<SharedSuspension, Actuation>,
+    ) -> Result<(Vec<Primitive>, f64), LatticeError> {
+        let mut out = Vec::with_capacity(forward.len());
+        let mut deviation = 0.0_f64;
+        let start = self.flat_start_in(h, Direction::Reverse);
+        for (p, motion) in forward.iter().zip(motions) {
+            let end = [-p.end_cell[0], -p.end_cell[1], p.end_angle_index as i64];
+            let fail = |message: String| LatticeError::SymmetryCheck {
+                heading: h,
+                end,
+                message,
+            };
+            let controls = p.controls.reversed();
+            let c = controls
+                .controls()
+                .map_err(|e| fail(format!("reverse controls are invalid: {e}")))?;
+            let traj = sim
+                .simulate_trajectory(&Plane::FLAT, &start, &c, None)
+                .map_err(|e| fail(format!("reverse re-simulation failed: {e}")))?;
+            let dev = reflection_deviation(motion, &traj);
+            deviation = deviation.max(dev);
+            if dev > MIRROR_TOLERANCE {
+                return Err(fail(format!(
+                    "the reverse primitive deviates {dev:.3e} from the point reflection of the forward one: the vehicle model does not drive backwards as it drives forwards (is it left-right asymmetric?)"
+                )));
+            }
+            let goal = self.relative_goal_in(h, end, Direction::Reverse);
+            let err = traj
+                .terminal()
+                .map(|e| TerminalError::between(e, start.pose, &goal));
+            if !err
+                .is_some_and(|e| e.within(&self.spec.solver.constraints, &loose(&self.spec.solver)))
+            {
+                return Err(fail(format!(
+                    "the reverse primitive's end misses its end state: {err:?}"
+                )));
+            }
+            let mut r = self.primitive(h, end, &controls, &traj, a, p.iterations);
+            r.direction = Direction::Reverse;
+            if let Some(why) = self.limits.violation(&r.metrics) {
+                return Err(fail(format!("the reverse primitive is infeasible: {why}")));
+            }
+            out.push(r);
+        }
+        Ok((out, deviation))
     }
 
     /// The distinctness and count filters over one representative's candidates (sorted by
@@ -680,6 +810,7 @@ impl LatticeProblem {
             solved_for_heading: a.representative,
             symmetry: a.symmetry.name().to_string(),
             iterations,
+            direction: Direction::Forward,
         }
     }
 }
@@ -687,8 +818,15 @@ impl LatticeProblem {
 /// One representative's kept candidates and its counts (solved, converged, feasible).
 type RepOutcome = (usize, Vec<Solved>, [usize; 3]);
 
-/// One heading's primitives, how many are images, and their largest deviation.
-type HeadingOutcome = (Vec<Primitive>, usize, f64);
+/// One heading's primitives (forward, then reverse), how many are images, their largest
+/// deviation, how many are reverse and their largest deviation from the reflection.
+struct HeadingOutcome {
+    primitives: Vec<Primitive>,
+    mirrored: usize,
+    deviation: f64,
+    reversed: usize,
+    reverse_deviation: f64,
+}
 
 /// A converged, feasible candidate of a representative heading.
 #[derive(Debug, Clone)]
@@ -732,6 +870,33 @@ fn image_deviation(rep: &Trajectory, image: &Trajectory, g: GridSymmetry) -> f64
                 .abs()
                 .max((y - b.y).abs())
                 .max(angle_diff(yaw, b.yaw_unwrapped).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Largest difference between the point reflection (x, y, ψ) ↦ (−x, −y, ψ) about the start
+/// of `forward` and `reverse`, over matching samples (m, rad); ∞ if the counts differ.
+fn reflection_deviation(forward: &Trajectory, reverse: &Trajectory) -> f64 {
+    if forward.samples.len() != reverse.samples.len() {
+        return f64::INFINITY;
+    }
+    let (Some(f0), Some(r0)) = (forward.samples.first(), reverse.samples.first()) else {
+        return f64::INFINITY;
+    };
+    forward
+        .samples
+        .iter()
+        .zip(&reverse.samples)
+        .map(|(a, b)| {
+            let (x, y) = (2.0 * f0.x - a.x, 2.0 * f0.y - a.y);
+            (x - b.x)
+                .abs()
+                .max((y - b.y).abs())
+                .max((a.yaw_unwrapped - b.yaw_unwrapped).abs())
+                .max((a.t - b.t).abs())
+                .max((a.v + b.v).abs())
+                .max((a.omega - b.omega).abs())
+                .max((r0.x - f0.x).abs() + (r0.y - f0.y).abs())
         })
         .fold(0.0, f64::max)
 }

@@ -30,6 +30,17 @@
 //!    tolerances.
 //! 5. Poses are resampled every ≈ one cell of arc, the start left out, the last replaced by
 //!    the exact end state (the simulated end is within the solver's tolerance of it).
+//! 6. With `[motion] reverse = true`, every forward primitive gets its reverse counterpart:
+//!    the same ω polynomial at the negated speeds drives the point reflection
+//!    (x, y, ψ) ↦ (−x, −y, ψ) of its motion (ψ' = ω is unchanged, (x', y') = v (cos ψ, sin ψ)
+//!    changes sign), so it ends on the cell (−dx, −dy) with the same heading. Each is
+//!    re-simulated and checked against the reflection like the images of step 4
+//!    ([`Direction`]; SBPL gets them as ordinary primitives with a cost multiplier, Nav2
+//!    refuses them: its planner reverses forward primitives itself).
+//!
+//! # Resuming
+//! [`resume::run_resumable`] splits a run into shards written to a directory as each is
+//! solved; a restart reuses the shard files already there (`roughtraj lattice --resume DIR`).
 //!
 //! # Lookup tables
 //! [`lut`] builds tables of solved flat goals over (x, y, yaw, v0, ω0) by warm-started
@@ -80,6 +91,7 @@ mod lattice;
 pub mod lut;
 pub mod output;
 mod primitive;
+pub mod resume;
 mod spec;
 mod terrain;
 
@@ -92,12 +104,12 @@ pub use lattice::{
 };
 pub use lut::{Lut, LutAxis, LutSpec};
 pub use primitive::{
-    ControlRecord, Metrics, Primitive, STRAIGHT_CURVATURE, min_turning_radius, resample,
+    ControlRecord, Direction, Metrics, Primitive, STRAIGHT_CURVATURE, min_turning_radius, resample,
     steer_angle,
 };
 pub use spec::{
-    CellRect, EndsSpec, FilterSpec, GridSpec, HeadingSpec, LatticeSpec, LimitSpec, ListedStart,
-    MotionSpec, RegionSpec,
+    CellRect, DEFAULT_REVERSE_COST_MULTIPLIER, EndsSpec, FilterSpec, GridSpec, HeadingSpec,
+    LatticeSpec, LimitSpec, ListedStart, MotionSpec, RegionSpec,
 };
 pub use terrain::{TerrainJob, TerrainRow, TerrainSet, TerrainStatus};
 
@@ -265,7 +277,7 @@ pub struct ShardFile {
     pub terrain: Vec<TerrainRow>,
 }
 
-const SHARD_FORMAT: &str = "roughtraj-lattice-shard";
+pub(crate) const SHARD_FORMAT: &str = "roughtraj-lattice-shard";
 
 /// The result of a run: a flat lattice, a terrain set, or one shard's part.
 #[derive(Debug, Clone, PartialEq)]

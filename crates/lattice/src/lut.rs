@@ -260,6 +260,14 @@ impl LutSpec {
 
     /// Checks the axes (with the defaults from `motion`) and the motion's end yaw rate.
     pub fn validate(&self, motion: &MotionSpec) -> Result<(), LatticeError> {
+        if motion.reverse {
+            return Err(LatticeError::invalid(
+                "motion.reverse",
+                "a lookup table holds forward goals only (its v0 axis is positive): drop \
+                 `reverse` from a spec with a [lut] table"
+                    .to_string(),
+            ));
+        }
         if motion.end_yaw_rate_rad_s != 0.0 {
             return Err(LatticeError::invalid(
                 "motion.end_yaw_rate_rad_s",

@@ -65,6 +65,9 @@ struct Nav2Primitive {
     symmetry: String,
 }
 
+/// Why Nav2 gets no reverse primitives.
+pub const NAV2_REVERSE_MESSAGE: &str = "Nav2's lattice file holds forward primitives only: the Smac State Lattice planner drives them backwards itself when `allow_reverse_expansion: true` is set in its parameters (the heading set is symmetric under π, as it assumes); drop `motion.reverse` for --format nav2, or write SBPL, CSV or JSON";
+
 #[derive(Debug, serde::Serialize, serde::Deserialize)]
 struct Nav2File {
     version: f64,
@@ -75,7 +78,17 @@ struct Nav2File {
 
 /// The Nav2 Smac State Lattice file (`lattice_filepath`) for `lattice`; `date` is
 /// `YYYY-MM-DD`.
+///
+/// # Errors
+/// [`LatticeError::Invalid`] (field `motion.reverse`) when the lattice holds reverse
+/// primitives ([`NAV2_REVERSE_MESSAGE`]).
 pub fn nav2_json(lattice: &Lattice, date: &str) -> Result<String, LatticeError> {
+    if lattice.has_reverse() {
+        return Err(LatticeError::invalid(
+            "motion.reverse",
+            NAV2_REVERSE_MESSAGE.to_string(),
+        ));
+    }
     let file = Nav2File {
         version: 1.0,
         date_generated: date.to_string(),
@@ -181,7 +194,14 @@ pub fn sbpl_mprim(lattice: &Lattice) -> Result<String, LatticeError> {
                 p.end_cell[0], p.end_cell[1], p.end_angle_index
             ),
         );
-        w(&mut s, format_args!("additionalactioncostmult: 1\n"));
+        let cost_mult = match p.direction {
+            crate::Direction::Forward => 1,
+            crate::Direction::Reverse => lattice.reverse_cost_multiplier,
+        };
+        w(
+            &mut s,
+            format_args!("additionalactioncostmult: {cost_mult}\n"),
+        );
         if !lattice.uniform_headings {
             w(
                 &mut s,
@@ -206,7 +226,7 @@ pub fn sbpl_mprim(lattice: &Lattice) -> Result<String, LatticeError> {
 }
 
 /// CSV of a flat lattice: one row per primitive (poses in the JSON formats).
-pub const FLAT_CSV_COLUMNS: [&str; 27] = [
+pub const FLAT_CSV_COLUMNS: [&str; 28] = [
     "trajectory_id",
     "start_angle_index",
     "end_angle_index",
@@ -234,6 +254,7 @@ pub const FLAT_CSV_COLUMNS: [&str; 27] = [
     "sim_end_y",
     "solved_for_heading",
     "symmetry",
+    "direction",
 ];
 
 fn csv_error(e: impl std::fmt::Display) -> LatticeError {
@@ -301,6 +322,7 @@ pub fn flat_csv(lattice: &Lattice) -> Result<String, LatticeError> {
             num(p.simulated_end[1]),
             p.solved_for_heading.to_string(),
             p.symmetry.clone(),
+            p.direction.name().to_string(),
         ];
         w.write_record(&rec).map_err(csv_error)?;
     }
@@ -308,7 +330,7 @@ pub fn flat_csv(lattice: &Lattice) -> Result<String, LatticeError> {
 }
 
 /// CSV of a terrain set: one row per (start cell, primitive).
-pub const TERRAIN_CSV_COLUMNS: [&str; 35] = [
+pub const TERRAIN_CSV_COLUMNS: [&str; 36] = [
     "job",
     "start_i",
     "start_j",
@@ -344,6 +366,7 @@ pub const TERRAIN_CSV_COLUMNS: [&str; 35] = [
     "t_f",
     "reason",
     "path_points",
+    "direction",
 ];
 
 /// Our CSV of a terrain set ([`TERRAIN_CSV_COLUMNS`]).
@@ -396,6 +419,7 @@ pub fn terrain_csv(set: &TerrainSet) -> Result<String, LatticeError> {
             num(t_f),
             r.reason.clone(),
             r.path.len().to_string(),
+            r.direction.name().to_string(),
         ];
         w.write_record(&rec).map_err(csv_error)?;
     }

@@ -65,6 +65,26 @@ impl ControlRecord {
         out
     }
 
+    /// The reverse counterpart: the same yaw-rate polynomial driven at the negated speeds
+    /// (v0, a tied v_f and every free speed coefficient change sign; ω and t_f do not). It
+    /// drives the point reflection (x, y, ψ) ↦ (−x, −y, ψ) of this motion in the start frame
+    /// (docs/lattice.md, "Reverse primitives").
+    pub fn reversed(&self) -> Self {
+        let mut out = self.clone();
+        out.v0 = -out.v0;
+        out.tied_v_f = out.tied_v_f.map(|v| -v);
+        let n = self.params.len();
+        for p in out
+            .params
+            .iter_mut()
+            .take(n.saturating_sub(1))
+            .skip(self.omega_degree)
+        {
+            *p = -*p;
+        }
+        out
+    }
+
     /// Duration t_f, s.
     pub fn duration(&self) -> f64 {
         self.params.last().copied().unwrap_or(f64::NAN)
@@ -98,10 +118,17 @@ pub struct Metrics {
     pub max_abs_pitch_rad: f64,
 }
 
-/// The steering angle a steered wheel at (x, y) needs for body velocity (v, ω), unfolded:
-/// atan2(ω·x, v − ω·y) in (−π, π].
+/// The steering angle a steered wheel at (x, y) needs for body velocity (v, ω), unfolded
+/// relative to the direction of travel: atan2(ω·x, v − ω·y) in (−π, π] driving forward
+/// (v ≥ 0), atan2(−ω·x, −(v − ω·y)) backing up (v < 0) — the wheel rolling backwards along
+/// its steering direction, as the actuator's folded demand has it. Beyond π/2 the wheel would
+/// roll against the direction of travel.
 pub fn steer_angle(wheel: &Wheel, v: f64, omega: f64) -> f64 {
-    (omega * wheel.x_m).atan2(v - omega * wheel.y_m)
+    if v < 0.0 {
+        (-(omega * wheel.x_m)).atan2(-(v - omega * wheel.y_m))
+    } else {
+        (omega * wheel.x_m).atan2(v - omega * wheel.y_m)
+    }
 }
 
 /// The vehicle's smallest turning radius for a steering limit, m: max over steered wheels of
@@ -176,8 +203,8 @@ impl Metrics {
 /// The last pose is the simulated end.
 ///
 /// Between two samples the pose is interpolated by cubic Hermite polynomials in arc length,
-/// with the slopes of the planar motion at both samples: d(x, y)/ds = (cos ψ, sin ψ) and
-/// dψ/ds = ω/v (exact for flat ground; on terrain, where the map distance is shorter, it is
+/// with the slopes of the planar motion at both samples: d(x, y)/ds = ±(cos ψ, sin ψ) (minus
+/// when backing up, v < 0) and dψ/ds = ω/|v| (exact for flat ground; on terrain, where the map distance is shorter, it is
 /// still a smooth interpolant). The error is O(h⁴) in the sample spacing h — below 1e-7 m for
 /// samples 2.5 cm apart — where linear interpolation's is h²κ/8.
 pub fn resample(trajectory: &Trajectory, x0: f64, y0: f64, spacing_m: f64) -> Vec<[f64; 3]> {
@@ -213,15 +240,48 @@ pub fn resample(trajectory: &Trajectory, x0: f64, y0: f64, spacing_m: f64) -> Ve
         );
         let hermite =
             |pa: f64, ma: f64, pb: f64, mb: f64| h00 * pa + h10 * h * ma + h01 * pb + h11 * h * mb;
-        let kappa = |v: f64, w: f64| if v.abs() > 1e-9 { w / v } else { 0.0 };
+        let kappa = |v: f64, w: f64| {
+            if v.abs() > 1e-9 { w / v.abs() } else { 0.0 }
+        };
+        let dir = |v: f64| if v < 0.0 { -1.0 } else { 1.0 };
         let (ya, yb) = (a.yaw_unwrapped, b.yaw_unwrapped);
+        let (da, db) = (dir(a.v), dir(b.v));
         out.push([
-            hermite(a.x, ya.cos(), b.x, yb.cos()) - x0,
-            hermite(a.y, ya.sin(), b.y, yb.sin()) - y0,
+            hermite(a.x, da * ya.cos(), b.x, db * yb.cos()) - x0,
+            hermite(a.y, da * ya.sin(), b.y, db * yb.sin()) - y0,
             normalize_0_2pi(hermite(ya, kappa(a.v, a.omega), yb, kappa(b.v, b.omega))),
         ]);
     }
     out
+}
+
+/// Which way a primitive drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    /// Forward (v > 0).
+    #[default]
+    Forward,
+    /// Backing up (v < 0).
+    Reverse,
+}
+
+impl Direction {
+    /// `forward` or `reverse` (the CSV column's value).
+    pub fn name(self) -> &'static str {
+        match self {
+            Direction::Forward => "forward",
+            Direction::Reverse => "reverse",
+        }
+    }
+
+    /// +1 forward, −1 reverse: the sign of the speeds.
+    pub fn sign(self) -> f64 {
+        match self {
+            Direction::Forward => 1.0,
+            Direction::Reverse => -1.0,
+        }
+    }
 }
 
 /// One primitive of a flat lattice.
@@ -253,4 +313,8 @@ pub struct Primitive {
     pub symmetry: String,
     /// Newton iterations of the solve (of the representative).
     pub iterations: usize,
+    /// Forward, or the reverse counterpart of the forward primitive to (−dx, −dy) of the same
+    /// start heading (whose `symmetry` and `solved_for_heading` it keeps).
+    #[serde(default)]
+    pub direction: Direction,
 }

@@ -156,7 +156,14 @@ impl Default for FilterSpec {
     }
 }
 
-/// Speeds and yaw rates at the ends of every primitive (forward motion only: speeds > 0).
+/// SBPL `additionalactioncostmult` of a reverse primitive when the spec gives none: SBPL's own
+/// 16-heading unicycle generator (`genmprim_unicycle.m`) uses `backwardcostmult = 5`, so a
+/// planner backs up only when driving forward costs five times more.
+pub const DEFAULT_REVERSE_COST_MULTIPLIER: u32 = 5;
+
+/// Speeds and yaw rates at the ends of every primitive. The speeds are those of the forward
+/// primitives (> 0); with `reverse = true` every forward primitive also gets its backward
+/// counterpart, driven at −v0 → −v_f (see docs/lattice.md).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MotionSpec {
@@ -171,12 +178,28 @@ pub struct MotionSpec {
     /// Yaw rate at the end, rad/s (default 0).
     #[serde(default)]
     pub end_yaw_rate_rad_s: f64,
+    /// Add, for every forward primitive, its reverse counterpart: the same start heading, the
+    /// end cell point-reflected (−dx, −dy), the same end heading, driven at −v0 → −v_f with the
+    /// same yaw-rate polynomial (default false). Not for Nav2, which reverses forward
+    /// primitives itself (`allow_reverse_expansion`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub reverse: bool,
+    /// SBPL `additionalactioncostmult` of the reverse primitives (an integer ≥ 1; default
+    /// [`DEFAULT_REVERSE_COST_MULTIPLIER`]); forward primitives have 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reverse_cost_multiplier: Option<u32>,
 }
 
 impl MotionSpec {
     /// The end speed, m/s.
     pub fn end_speed(&self) -> f64 {
         self.end_speed_m_s.unwrap_or(self.start_speed_m_s)
+    }
+
+    /// The SBPL cost multiplier of the reverse primitives.
+    pub fn reverse_cost_multiplier(&self) -> u32 {
+        self.reverse_cost_multiplier
+            .unwrap_or(DEFAULT_REVERSE_COST_MULTIPLIER)
     }
 }
 
@@ -349,7 +372,7 @@ impl LatticeSpec {
                     return Err(LatticeError::invalid(
                         "ends.max_bearing_rad",
                         format!(
-                            "{max_bearing_rad}: must be in (0, π/2) rad (forward motion only; reverse primitives are not supported yet)"
+                            "{max_bearing_rad}: must be in (0, π/2) rad (the band selects the forward ends; `motion.reverse = true` adds the cells behind)"
                         ),
                     ));
                 }
@@ -425,7 +448,7 @@ impl LatticeSpec {
             ));
         }
         let m = &self.motion;
-        let speed_msg = "must be a positive speed (reverse motion is not supported yet)";
+        let speed_msg = "must be a positive speed (the forward primitives' speed; for reverse primitives set `motion.reverse = true`, which drives each forward primitive backwards at the negated speeds)";
         if !(m.start_speed_m_s.is_finite() && m.start_speed_m_s > 0.0) {
             return Err(LatticeError::invalid(
                 "motion.start_speed_m_s",
@@ -439,6 +462,22 @@ impl LatticeSpec {
                 "motion.end_speed_m_s",
                 format!("{v}: {speed_msg}"),
             ));
+        }
+        match m.reverse_cost_multiplier {
+            Some(0) => {
+                return Err(LatticeError::invalid(
+                    "motion.reverse_cost_multiplier",
+                    "0: SBPL multiplies the cost by it; give an integer ≥ 1".to_string(),
+                ));
+            }
+            Some(_) if !m.reverse => {
+                return Err(LatticeError::invalid(
+                    "motion.reverse_cost_multiplier",
+                    "given without `motion.reverse = true`: there are no reverse primitives to cost"
+                        .to_string(),
+                ));
+            }
+            _ => {}
         }
         for (field, v) in [
             ("motion.start_yaw_rate_rad_s", m.start_yaw_rate_rad_s),

@@ -3,13 +3,12 @@
 
 use rayon::prelude::*;
 
-use roughtraj::actuator::BodyVelocity;
 use roughtraj::forward::{ForwardError, StartState};
 use roughtraj::inverse::{Generator, InverseError, Solution};
 use roughtraj::suspension::PlanarPose;
 
 use crate::lattice::{Lattice, LatticeProblem, check_coverage};
-use crate::primitive::{ControlRecord, Metrics};
+use crate::primitive::{ControlRecord, Direction, Metrics};
 use crate::{LatticeError, Progress, Shard};
 
 /// One 3D solve: a start cell, a start heading, a primitive of the flat lattice.
@@ -120,6 +119,9 @@ pub struct TerrainRow {
     /// The path [x, y, z] about one cell apart, start included (JSON only).
     #[serde(skip_serializing_if = "Vec::is_empty", default)]
     pub path: Vec<[f64; 3]>,
+    /// The flat primitive's direction (reverse primitives are solved backing up).
+    #[serde(default)]
+    pub direction: Direction,
 }
 
 /// A finished terrain-aware set.
@@ -179,7 +181,6 @@ impl LatticeProblem {
         let selected = shard.select(jobs.len());
         let res = self.spec().grid.resolution_m;
         let origin = self.spec().region.as_ref().map_or([0.0; 2], |r| r.origin_m);
-        let motion = self.spec().motion;
         let rows = selected
             .par_iter()
             .map(|&k| {
@@ -192,10 +193,13 @@ impl LatticeProblem {
                         y: origin[1] + job.cell[1] as f64 * res,
                         yaw: self.headings().angle(h),
                     },
-                    BodyVelocity::new(motion.start_speed_m_s, motion.start_yaw_rate_rad_s),
+                    self.start_velocity(p.direction),
                 );
-                let goal =
-                    self.relative_goal(h, [p.end_cell[0], p.end_cell[1], p.end_angle_index as i64]);
+                let goal = self.relative_goal_in(
+                    h,
+                    [p.end_cell[0], p.end_cell[1], p.end_angle_index as i64],
+                    p.direction,
+                );
                 let mut g = generator.clone();
                 let result = g.generate(terrain.as_ref(), &start, &goal);
                 let row = self.row(k, job, p, &start, result, res);
@@ -247,6 +251,7 @@ impl LatticeProblem {
             flat_miss_m: f64::NAN,
             controls: None,
             path: Vec::new(),
+            direction: p.direction,
         };
         let (solution, status, reason) = match result {
             Ok(s) => (Some(s), TerrainStatus::Feasible, String::new()),

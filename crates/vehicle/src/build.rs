@@ -53,6 +53,9 @@ pub struct WheelInfo {
     pub width_m: f64,
     /// Whether it steers.
     pub steered: bool,
+    /// Whether it drives (an undriven wheel rolls freely and imposes nothing on the body
+    /// velocity; docs/vehicles.md).
+    pub driven: bool,
     /// The body-plane position the rate kinematics uses, m (the centre's (x, y), or the
     /// `[layout]` value; for skid steering y times the track multiplier).
     pub layout_xy_m: [f64; 2],
@@ -355,6 +358,67 @@ fn rigid(issues: &mut Vec<Issue>, spec: &RigidSpec) -> Option<BuiltSuspension> {
     }
 }
 
+/// Which wheels drive, in wheel order, with the drive rules checked into `issues`.
+fn drive_flags(
+    issues: &mut Vec<Issue>,
+    suspension: &SuspensionSpec,
+    names: &[&'static str],
+    steered: &[usize],
+    kind: SteeringKind,
+    frames: &[WheelFrame],
+) -> Vec<bool> {
+    // The flags, the field naming wheel k's flag, the field for the whole set.
+    let (driven, field, all): (Vec<bool>, fn(usize) -> String, &str) = match suspension {
+        SuspensionSpec::RockerBogie(rb) => (
+            rb.driven
+                .map_or_else(|| vec![true; names.len()], |d| d.to_vec()),
+            |_| "suspension.driven".to_string(),
+            "suspension.driven",
+        ),
+        SuspensionSpec::Rigid(r) => (
+            r.wheels.iter().map(|w| w.driven).collect(),
+            |k| format!("suspension.wheels[{k}].driven"),
+            "suspension.wheels",
+        ),
+    };
+    if driven.len() != names.len() {
+        // The rigid chassis reported its own wheel-count issue.
+        return vec![true; names.len()];
+    }
+    if !driven.iter().any(|d| *d) {
+        issues.push(Issue::new(
+            all,
+            "no wheel drives: mark at least one wheel driven (the default)",
+        ));
+    }
+    for &k in steered {
+        if !driven[k] {
+            issues.push(Issue::new(
+                field(k),
+                format!(
+                    "wheel {} steers but does not drive: a free steered wheel (a rear-drive                      car's front wheels) is not modelled yet; mark it driven",
+                    names[k]
+                ),
+            ));
+        }
+    }
+    if kind == SteeringKind::Skid {
+        for (side, sign) in [("left (y > 0)", 1.0), ("right (y < 0)", -1.0)] {
+            let any = frames
+                .iter()
+                .zip(&driven)
+                .any(|(f, d)| *d && f.centre_m.y * sign > 0.0);
+            if !any {
+                issues.push(Issue::new(
+                    all,
+                    format!("skid steering needs a driven wheel on each side: none on the {side}"),
+                ));
+            }
+        }
+    }
+    driven
+}
+
 /// Each wheel's frame at zero joint angles and no steering.
 fn zero_frames(suspension: &dyn Suspension) -> Vec<WheelFrame> {
     let mut frames = [WheelFrame::ZERO; MAX_WHEELS];
@@ -583,6 +647,16 @@ impl VehicleFile {
                 )
             }
         };
+        // Drive: which wheels drive (default all); at least one, one per side for skid steering,
+        // and no steered wheel without a drive.
+        let driven = drive_flags(
+            &mut issues,
+            &self.suspension,
+            &names,
+            &steered,
+            kind,
+            &frames,
+        );
         // Layout: derived from the wheel centres at zero joint angles, or given (and checked).
         let derived: Vec<[f64; 2]> = frames
             .iter()
@@ -658,6 +732,7 @@ impl VehicleFile {
                 x_m: p[0],
                 y_m: p[1],
                 steered: steered.contains(&k),
+                driven: driven[k],
             })
             .collect();
         let layout = match WheelLayout::new(layout_wheels.clone()) {
@@ -719,6 +794,7 @@ impl VehicleFile {
                 radius_m: f.radius_m,
                 width_m: widths[k],
                 steered: steered.contains(&k),
+                driven: driven[k],
                 layout_xy_m: xy[k],
             })
             .collect();

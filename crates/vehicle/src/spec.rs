@@ -91,6 +91,9 @@ pub struct RockerBogieSpec {
     /// The right (−y) side; default: the left side mirrored (y → −y).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub right: Option<SideSpec>,
+    /// Which of the six wheels drive, in wheel order (lf, lm, lr, rf, rm, rr); default all.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driven: Option<[bool; 6]>,
 }
 
 /// One side of a rocker-bogie; each offset is in its parent's frame, every link's rotation the
@@ -135,6 +138,17 @@ pub struct RigidWheelSpec {
     /// This wheel's radius, m (default the chassis' `wheel_radius_m`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius_m: Option<f64>,
+    /// Whether the wheel has a drive (default true).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub driven: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 /// How the vehicle steers.

@@ -188,3 +188,76 @@ fn lattice_writes_a_lookup_table_that_loads_back() {
     assert_eq!(code, 1);
     assert!(stderr.contains("[lut]"), "{stderr}");
 }
+
+#[test]
+fn lattice_resume_reuses_the_shards_of_an_earlier_run() {
+    let dir = tmpdir("lattice-resume");
+    let spec = dir.join("spec.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let s = spec.to_str().unwrap();
+    let shards = dir.join("run.d");
+    let _ = std::fs::remove_dir_all(&shards);
+    let (whole, resumed) = (dir.join("whole.csv"), dir.join("resumed.csv"));
+    let (code, _, stderr) = outcome(&run(&["lattice", s, "--out", whole.to_str().unwrap()]));
+    assert_eq!(code, 0, "{stderr}");
+    let go = || {
+        outcome(&run(&[
+            "lattice",
+            s,
+            "--resume",
+            shards.to_str().unwrap(),
+            "--chunks",
+            "3",
+            "--out",
+            resumed.to_str().unwrap(),
+        ]))
+    };
+    let (code, stdout, stderr) = go();
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stdout.contains("0 of 3 shards reused, 3 solved"),
+        "{stdout}"
+    );
+    std::fs::remove_file(shards.join("shard-0001-of-0003.json")).unwrap();
+    let (code, stdout, stderr) = go();
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stdout.contains("2 of 3 shards reused, 1 solved"),
+        "{stdout}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&whole).unwrap(),
+        std::fs::read_to_string(&resumed).unwrap()
+    );
+}
+
+#[test]
+fn lattice_reverse_writes_sbpl_and_refuses_nav2_before_solving() {
+    let dir = tmpdir("lattice-reverse");
+    let spec = dir.join("spec.toml");
+    std::fs::write(
+        &spec,
+        SPEC.replace(
+            "start_speed_m_s = 0.5\n",
+            "start_speed_m_s = 0.5\nreverse = true\n",
+        ),
+    )
+    .unwrap();
+    let s = spec.to_str().unwrap();
+    let mprim = dir.join("r.mprim");
+    let (code, stdout, stderr) = outcome(&run(&["lattice", s, "--out", mprim.to_str().unwrap()]));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("64 primitives over 8 headings"), "{stdout}");
+    let text = std::fs::read_to_string(&mprim).unwrap();
+    assert!(
+        text.starts_with(
+            "resolution_m: 0.250000\nnumberofangles: 8\ntotalnumberofprimitives: 64\n"
+        )
+    );
+    assert_eq!(text.matches("additionalactioncostmult: 5\n").count(), 32);
+    let json = dir.join("r.json");
+    let (code, _, stderr) = outcome(&run(&["lattice", s, "--out", json.to_str().unwrap()]));
+    assert_eq!(code, 1);
+    assert!(stderr.contains("allow_reverse_expansion"), "{stderr}");
+    assert!(!json.exists());
+}

@@ -154,7 +154,7 @@ fn check_nav2(text: &str) -> Value {
 }
 
 /// The ω and v polynomials of a primitive's `controls` record, integrated here by RK4 with
-/// 4000 steps: x' = v cos ψ, y' = v sin ψ, ψ' = ω, s' = v (ideal actuators, flat ground).
+/// 4000 steps: x' = v cos ψ, y' = v sin ψ, ψ' = ω, s' = |v| (ideal actuators, flat ground).
 /// Returns samples (s, x, y, ψ).
 fn integrate(controls: &Value, start_yaw: f64) -> Vec<[f64; 4]> {
     let params: Vec<f64> = controls["params"]
@@ -187,7 +187,7 @@ fn integrate(controls: &Value, start_yaw: f64) -> Vec<[f64; 4]> {
     };
     let f = |t: f64, s: [f64; 4]| {
         let v = speed(t);
-        [v, v * s[3].cos(), v * s[3].sin(), omega(t)]
+        [v.abs(), v * s[3].cos(), v * s[3].sin(), omega(t)]
     };
     let n = 4000;
     let h = t_f / n as f64;
@@ -233,7 +233,7 @@ fn at_arc(samples: &[[f64; 4]], s: f64) -> [f64; 3] {
     ]
 }
 
-fn check_poses_are_the_motion(v: &Value) {
+pub(crate) fn check_poses_are_the_motion(v: &Value) {
     let angles: Vec<f64> = v["lattice_metadata"]["heading_angles"]
         .as_array()
         .unwrap()
@@ -414,7 +414,7 @@ fn theta_to_disc(theta: f64, n: usize) -> usize {
 
 /// Reads an .mprim as SBPL's `ReadMotionPrimitives` does (token by token) and checks its
 /// rules; returns (numberofangles, primitives per heading).
-fn check_sbpl(text: &str, res: f64) -> (usize, Vec<usize>) {
+pub(crate) fn check_sbpl(text: &str, res: f64) -> (usize, Vec<usize>) {
     let mut t2 = text.split_whitespace();
     assert_eq!(t2.next(), Some("resolution_m:"));
     let r: f64 = t2.next().unwrap().parse().unwrap();

@@ -6,5 +6,7 @@ mod common;
 mod determinism;
 mod formats;
 mod lut;
+mod resume;
+mod reverse;
 mod spec;
 mod terrain;
