@@ -29,8 +29,9 @@ use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::Path;
 
 use super::limits::open_bounded;
+use super::window::Windowed;
 use super::{GridIoError, ReadLimits, Window};
-use crate::grid::{Grid, GridError, GridGeometry};
+use crate::grid::{Grid, GridGeometry};
 
 /// Where the header's lower-left coordinates point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -303,28 +304,13 @@ fn read_impl<R: BufRead>(
         nrows,
     };
     let expected = geometry.validate()?;
-    let (cols, rows) = match window {
-        Some(w) => w.node_ranges(&geometry)?,
-        None => (0..ncols, 0..nrows),
-    };
-    let (wcols, wrows) = (cols.len(), rows.len());
-    GridIoError::check_cells(wcols, wrows, limits)?;
-    let kept = GridGeometry {
-        origin_x: geometry.origin_x + cols.start as f64 * sx,
-        origin_y: geometry.origin_y + rows.start as f64 * sy,
-        ncols: wcols,
-        nrows: wrows,
-        ..geometry
-    };
-    let cells = kept.validate()?;
-    let mut values: Vec<f64> = Vec::new();
-    values
-        .try_reserve_exact(cells)
-        .map_err(|_| GridError::TooLarge {
-            ncols: wcols,
-            nrows: wrows,
-        })?;
-    values.resize(cells, f64::NAN);
+    let Windowed {
+        cols,
+        rows,
+        geometry: kept,
+        mut values,
+    } = Windowed::new(&geometry, window, limits)?;
+    let wcols = kept.ncols;
     // Values read so far (file order: rows north to south).
     let mut count = 0usize;
     let nodata = h.nodata;

@@ -41,6 +41,7 @@ use tiff::encoder::{TiffEncoder, colortype};
 use tiff::tags::Tag;
 
 use super::limits::read_bounded;
+use super::window::Windowed;
 use super::{GridIoError, ReadLimits, Window};
 use crate::grid::{Grid, GridError, GridGeometry};
 
@@ -303,28 +304,13 @@ fn read_impl<R: Read + Seek>(
         nrows,
     };
     full.validate()?;
-    let (cols, rows) = match window {
-        Some(w) => w.node_ranges(&full)?,
-        None => (0..ncols, 0..nrows),
-    };
-    let (wcols, wrows) = (cols.len(), rows.len());
-    GridIoError::check_cells(wcols, wrows, limits)?;
-    let geometry = GridGeometry {
-        origin_x: full.origin_x + cols.start as f64 * full.spacing_x,
-        origin_y: full.origin_y + rows.start as f64 * full.spacing_y,
-        ncols: wcols,
-        nrows: wrows,
-        ..full
-    };
-    let cells = geometry.validate()?;
-    let mut values: Vec<f64> = Vec::new();
-    values
-        .try_reserve_exact(cells)
-        .map_err(|_| GridError::TooLarge {
-            ncols: wcols,
-            nrows: wrows,
-        })?;
-    values.resize(cells, f64::NAN);
+    let Windowed {
+        cols,
+        rows,
+        geometry,
+        mut values,
+    } = Windowed::new(&full, window, limits)?;
+    let cells = values.len();
     // The raster's pixel ranges of the window.
     let raster_cols = if flip_x {
         ncols - cols.end..ncols - cols.start

@@ -24,8 +24,9 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use super::limits::{open_bounded, read_to_string_bounded};
+use super::window::Windowed;
 use super::{GridIoError, ReadLimits, Window};
-use crate::grid::{Grid, GridError, GridGeometry};
+use crate::grid::{Grid, GridGeometry};
 
 /// The sidecar of a PNG heightmap (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -181,28 +182,13 @@ pub fn read_with<R: BufRead + Read>(
         nrows,
     };
     full.validate()?;
-    let (cols, rows) = match window {
-        Some(w) => w.node_ranges(&full)?,
-        None => (0..ncols, 0..nrows),
-    };
-    let (wcols, wrows) = (cols.len(), rows.len());
-    GridIoError::check_cells(wcols, wrows, limits)?;
-    let geometry = GridGeometry {
-        origin_x: full.origin_x + cols.start as f64 * spacing_x,
-        origin_y: full.origin_y + rows.start as f64 * spacing_y,
-        ncols: wcols,
-        nrows: wrows,
-        ..full
-    };
-    let cells = geometry.validate()?;
-    let mut values: Vec<f64> = Vec::new();
-    values
-        .try_reserve_exact(cells)
-        .map_err(|_| GridError::TooLarge {
-            ncols: wcols,
-            nrows: wrows,
-        })?;
-    values.resize(cells, f64::NAN);
+    let Windowed {
+        cols,
+        rows,
+        geometry,
+        mut values,
+    } = Windowed::new(&full, window, limits)?;
+    let wcols = geometry.ncols;
     let height = |raw: u16| -> f64 {
         if sidecar.nodata == Some(raw) {
             f64::NAN

@@ -9,7 +9,8 @@
 
 use std::ops::Range;
 
-use super::GridIoError;
+use super::{GridIoError, ReadLimits};
+use crate::grid::GridError;
 use crate::grid::GridGeometry;
 
 /// Nodes of margin loaded beyond each side of a [`Window`].
@@ -103,6 +104,55 @@ fn axis_range(lo: f64, hi: f64, origin: f64, spacing: f64, n: usize) -> Option<R
     let first = first.clamp(0.0, last as f64) as usize;
     let end = end.clamp(1.0, n as f64) as usize;
     (first < end).then_some(first..end)
+}
+
+/// What a reader fills: the node ranges of `window` in the whole raster (all of it for `None`),
+/// the kept part's geometry, and its heights, allocated (NaN) only after the kept size has passed
+/// `limits`.
+pub(crate) struct Windowed {
+    /// Kept columns of the whole raster (west to east).
+    pub cols: Range<usize>,
+    /// Kept rows of the whole raster (south to north).
+    pub rows: Range<usize>,
+    /// The kept part's geometry.
+    pub geometry: GridGeometry,
+    /// Its heights, row-major from the south-west node, all NaN.
+    pub values: Vec<f64>,
+}
+
+impl Windowed {
+    /// The part of `full` (already validated) that `window` keeps.
+    pub(crate) fn new(
+        full: &GridGeometry,
+        window: Option<&Window>,
+        limits: &ReadLimits,
+    ) -> Result<Self, GridIoError> {
+        let (cols, rows) = match window {
+            Some(w) => w.node_ranges(full)?,
+            None => (0..full.ncols, 0..full.nrows),
+        };
+        let (ncols, nrows) = (cols.len(), rows.len());
+        GridIoError::check_cells(ncols, nrows, limits)?;
+        let geometry = GridGeometry {
+            origin_x: full.origin_x + cols.start as f64 * full.spacing_x,
+            origin_y: full.origin_y + rows.start as f64 * full.spacing_y,
+            ncols,
+            nrows,
+            ..*full
+        };
+        let cells = geometry.validate()?;
+        let mut values: Vec<f64> = Vec::new();
+        values
+            .try_reserve_exact(cells)
+            .map_err(|_| GridError::TooLarge { ncols, nrows })?;
+        values.resize(cells, f64::NAN);
+        Ok(Self {
+            cols,
+            rows,
+            geometry,
+            values,
+        })
+    }
 }
 
 #[cfg(test)]
