@@ -219,7 +219,7 @@ pub fn markdown(r: &Results) -> String {
     );
     let _ = writeln!(
         s,
-        "Vehicle: Rocky 7 (rocker-bogie, disc contact), the default forward model (RK4, steps ≤ 20 cm / 0.4 s, ≤ ½ grid cell, ≤ 0.4 of the shortest actuator time constant; every solution's integration error estimated by a half-step re-simulation), generator defaults \
+        "Vehicle: Rocky 7 (rocker-bogie, disc contact), the default forward model (RK4, steps ≤ 20 cm / 0.4 s, ≤ ½ grid cell, ≤ 0.4 of the shortest actuator time constant; every solution's integration error estimated by a re-simulation with half the steps), generator defaults \
          (tolerances 1 mm, 1 mm, 0.01 rad, 0.01 rad/s; ≤ 25 3D iterations); 3D Jacobians by **{}** (`--jacobian`). \
          **Timings** are wall time measured inside each worker with `Instant`; with {} workers on {} cores they are per-core \
          wall times, and other work may have shared the machine, so treat them as upper bounds.\n",

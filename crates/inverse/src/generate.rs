@@ -412,8 +412,9 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
     }
 
     /// The integration-error estimate of `controls`, whose simulation is `trajectory` (see
-    /// [`IntegrationEstimate`]): one terminal-only simulation with twice the steps. None when
-    /// that simulation fails.
+    /// [`IntegrationEstimate`]): one terminal-only simulation with half the steps (twice the
+    /// steps when there are too few to halve or the coarse simulation fails). None when that
+    /// simulation fails.
     pub fn integration_estimate<T: Terrain + ?Sized>(
         &mut self,
         terrain: &T,
@@ -423,21 +424,35 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
     ) -> Option<IntegrationEstimate> {
         let end = trajectory.terminal()?;
         let steps = trajectory.samples.len().checked_sub(1)?.max(1);
-        let fine = self
-            .full
-            .simulate_terminal(terrain, start, controls, Some(2 * steps))
-            .ok()?;
         let order = observed_order(
             self.full.options().integrator,
             self.full.actuation().is_memoryless(),
         );
-        let factor = {
-            let q = f64::from(1u32 << order);
-            q / (q - 1.0)
+        // The companion simulation: half the steps (a quarter of the cost of twice the steps),
+        // else — too few steps to halve, or the coarse drive fails — twice the steps.
+        let coarse = (steps >= 2)
+            .then(|| {
+                self.full
+                    .simulate_terminal(terrain, start, controls, Some(steps / 2))
+                    .ok()
+                    .map(|s| (s, steps / 2))
+            })
+            .flatten();
+        let (other, other_steps) = match coarse {
+            Some(c) => c,
+            None => (
+                self.full
+                    .simulate_terminal(terrain, start, controls, Some(2 * steps))
+                    .ok()?,
+                2 * steps,
+            ),
         };
-        let position_m = factor * (end.x - fine.x).hypot(end.y - fine.y);
+        // e(h) ≈ C·h^p with h ∝ 1/steps: y_other − y_n = e_n·((n/m)^p − 1).
+        let q = (steps as f64 / other_steps as f64).powi(i32::try_from(order).unwrap_or(1));
+        let factor = 1.0 / (q - 1.0).abs();
+        let position_m = factor * (end.x - other.x).hypot(end.y - other.y);
         let yaw_rad =
-            factor * roughtraj_forward::wrap_angle(end.yaw_unwrapped - fine.yaw_unwrapped).abs();
+            factor * roughtraj_forward::wrap_angle(end.yaw_unwrapped - other.yaw_unwrapped).abs();
         let (c, t) = (&self.options.constraints, &self.options.tolerances);
         let position_tol = match (c.x, c.y) {
             (true, true) => t.x_m.min(t.y_m),

@@ -88,9 +88,14 @@ pub struct FlatMiss {
 /// solution's controls: the discretisation error that the terminal error does not show.
 ///
 /// Estimated by Richardson extrapolation. The solution's controls are simulated again with
-/// twice the steps (n → 2n); with the global error e(h) ≈ C h^p of an order-p integrator,
-/// e(h) ≈ (y_n − y_2n) · 2^p / (2^p − 1). The order used is the integrator's *observed* order
-/// on this model ([`observed_order`]; docs/models.md's integrator study).
+/// half the steps (n → m = ⌊n/2⌋; twice the steps when n < 2 or that simulation fails); with
+/// the global error e(h) ≈ C h^p of an order-p integrator and h ∝ 1/steps,
+/// e(h_n) ≈ |y_m − y_n| / ((n/m)^p − 1) — for m = n/2, |y_m − y_n| / (2^p − 1). The coarse
+/// companion costs a quarter of the fine one (n/2 steps instead of 2n) and measured as well on
+/// the §6.1 crater: estimate / true error 0.91–1.01 against RK4 at 2 mm steps, for Euler 2.5 cm
+/// and RK4 with and without lags (crates/inverse/tests/it/integration.rs). The order used is
+/// the integrator's *observed* order on this model ([`observed_order`]; docs/models.md's
+/// integrator study).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IntegrationEstimate {
     /// Steps of the solution's simulation (n).

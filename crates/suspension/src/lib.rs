@@ -173,12 +173,8 @@ pub struct Configuration {
     joint_count: usize,
     contacts: [WheelContact; MAX_WHEELS],
     contact_angles: [f64; MAX_WHEELS],
-    /// Secant slopes of the rim searches (disc model; 0 when unknown): the next settle's
-    /// searches start with them.
-    contact_slopes: [f64; MAX_WHEELS],
-    /// `(sin, cos)` of each contact angle (disc model): the next settle's searches start from
-    /// them without an atan2.
-    contact_angle_sin_cos: [(f64, f64); MAX_WHEELS],
+    /// What a settle seeded with this configuration starts from besides the state itself.
+    warm: settle::WarmStart,
     wheel_count: usize,
     contact_model: Option<ContactModel>,
     /// The settle's active set (which wheels touched, which joints were locked); `None` for a
@@ -227,8 +223,7 @@ impl Configuration {
             joint_count: joints.len(),
             contacts: [WheelContact::NONE; MAX_WHEELS],
             contact_angles: [0.0; MAX_WHEELS],
-            contact_slopes: [0.0; MAX_WHEELS],
-            contact_angle_sin_cos: [(0.0, 1.0); MAX_WHEELS],
+            warm: settle::WarmStart::NONE,
             wheel_count: 0,
             contact_model: None,
             active: None,

@@ -24,6 +24,34 @@ pub const MAX_UNKNOWNS: usize = 3 + MAX_JOINTS;
 /// reaches its limit (a rigid chassis: one or two to find its three supporting wheels).
 pub const MAX_ACTIVE_SET_CHANGES: usize = 16;
 
+/// The private part of a [`Configuration`] that a settle seeded with it starts from, kept apart
+/// from the configuration's public data: the rim searches' secant slopes and the `(sin, cos)`
+/// of their contact angles, and how the settled unknowns move with the pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct WarmStart {
+    /// Secant slopes of the rim searches (disc model; 0 when unknown): the next settle's
+    /// searches start with them.
+    pub slopes: [f64; MAX_WHEELS],
+    /// `(sin, cos)` of each contact angle (disc model): the next settle's searches start from
+    /// them without an atan2.
+    pub sin_cos: [(f64, f64); MAX_WHEELS],
+    /// `d(z, roll, pitch, coordinates…)/d(x, y, yaw)` at the configuration, when known: the
+    /// implicit function theorem on its contact system, `−(∂e/∂u)⁻¹ ∂e/∂pose`, with the
+    /// settle's last LU factors. A settle seeded with the configuration at another pose starts
+    /// from the first-order prediction `u + (du/dpose)·Δpose` instead of `u` (see
+    /// [`Settler::settle`]).
+    pub pose_rates: Option<[[f64; 3]; MAX_UNKNOWNS]>,
+}
+
+impl WarmStart {
+    /// Nothing known (a hand-made configuration).
+    pub const NONE: WarmStart = WarmStart {
+        slopes: [0.0; MAX_WHEELS],
+        sin_cos: [(0.0, 1.0); MAX_WHEELS],
+        pose_rates: None,
+    };
+}
+
 /// A free joint beyond its limit by more than this (rad) makes the active set lock it.
 const JOINT_LIMIT_SLACK_RAD: f64 = 1e-12;
 
@@ -545,22 +573,28 @@ impl Workspace {
     /// point by `(R·W·e_z) × (q − c)` and the vertical model's contact not at all. As for
     /// [`jacobian_row`](Self::jacobian_row), the rim angle's own variation drops out.
     fn pose_row(&self, i: usize, model: ContactModel) -> ([f64; 3], f64) {
-        let (Some(w), Some(frame)) = (self.wheels.get(i), self.frames.get(i)) else {
-            return ([0.0; 3], 0.0);
-        };
-        let s = &w.contact.sample;
-        let n = Vector3::new(-s.dz_dx, -s.dz_dy, 1.0);
-        let arm = w.moving_point - self.origin;
-        // N·(e_z × arm) = N_y·arm_x − N_x·arm_y.
-        let d_yaw = n.y * arm.x - n.x * arm.y;
-        let d_steer = match model {
-            ContactModel::Vertical => 0.0,
-            ContactModel::Disc => {
+        let d_pose = self.pose_gradient(i);
+        let d_steer = match (model, self.wheels.get(i), self.frames.get(i)) {
+            (ContactModel::Disc, Some(w), Some(frame)) => {
+                let s = &w.contact.sample;
+                let n = Vector3::new(-s.dz_dx, -s.dz_dy, 1.0);
                 let axis = self.rotation * frame.rotation.column(2);
                 n.dot(&axis.cross(&(w.moving_point - w.centre)))
             }
+            _ => 0.0,
         };
-        ([n.x, n.y, d_yaw], d_steer)
+        (d_pose, d_steer)
+    }
+
+    /// The pose part of [`pose_row`](Self::pose_row): `(∂e_i/∂x, ∂e_i/∂y, ∂e_i/∂yaw)`.
+    fn pose_gradient(&self, i: usize) -> [f64; 3] {
+        let Some(w) = self.wheels.get(i) else {
+            return [0.0; 3];
+        };
+        let s = &w.contact.sample;
+        let arm = w.moving_point - self.origin;
+        // N = (−h_x, −h_y, 1); N·(e_z × arm) = N_y·arm_x − N_x·arm_y.
+        [-s.dz_dx, -s.dz_dy, -s.dz_dy * arm.x + s.dz_dx * arm.y]
     }
 
     /// Largest |contact residual| of the wheels `set` holds on the ground.
@@ -1040,8 +1074,8 @@ impl<S: Suspension> Settler<S> {
                 *rim = RimStart {
                     angle: configuration.contact_angles.get(i).copied().unwrap_or(0.0),
                     normal: Some(c.normal),
-                    slope: configuration.contact_slopes.get(i).copied().unwrap_or(0.0),
-                    angle_sin_cos: configuration.contact_angle_sin_cos.get(i).copied(),
+                    slope: configuration.warm.slopes.get(i).copied().unwrap_or(0.0),
+                    angle_sin_cos: configuration.warm.sin_cos.get(i).copied(),
                     point_xy: Some((c.point.x, c.point.y)),
                     plane: None,
                 };
@@ -1152,7 +1186,10 @@ impl<S: Suspension> Settler<S> {
     /// Settles the vehicle at `pose` on `terrain`.
     ///
     /// `seed` is a previous configuration to start from (warm start; the forward simulator
-    /// passes the previous step's) or `None` to start from the terrain's best-fit plane under
+    /// passes the previous step's; a seed this settler settled also carries how its unknowns
+    /// move with the pose, and the solve starts from that first-order prediction at `pose`,
+    /// whose residual is second order in the move: along a path of 2.5 cm steps one Newton step
+    /// then reaches the tolerance) or `None` to start from the terrain's best-fit plane under
     /// the wheels with the suspension at zero joint angles. `steering_rad` holds one steering
     /// angle per wheel in [`Suspension::wheel_names`] order (0 for fixed wheels), or is empty for
     /// all zero.
@@ -1205,6 +1242,8 @@ impl<S: Suspension> Settler<S> {
         let joint_count = self.suspension.joint_names().len();
         let terrain: &dyn Terrain = &terrain;
 
+        // The seed's pose and its first-order rates, for the prediction below.
+        let mut seed_motion: Option<(PlanarPose, [[f64; 3]; MAX_UNKNOWNS])> = None;
         let (state, seed_set) = match seed {
             Some(seed) => {
                 if seed.joints().len() != self.suspension.joint_names().len() {
@@ -1229,8 +1268,8 @@ impl<S: Suspension> Settler<S> {
                         (true, Some(c)) => RimStart {
                             angle: seed.contact_angles.get(i).copied().unwrap_or(0.0),
                             normal: Some(c.normal),
-                            slope: seed.contact_slopes.get(i).copied().unwrap_or(0.0),
-                            angle_sin_cos: seed.contact_angle_sin_cos.get(i).copied(),
+                            slope: seed.warm.slopes.get(i).copied().unwrap_or(0.0),
+                            angle_sin_cos: seed.warm.sin_cos.get(i).copied(),
                             point_xy: Some((c.point.x, c.point.y)),
                             // The pose moved: the seed's tangent planes are not reused.
                             plane: None,
@@ -1238,6 +1277,11 @@ impl<S: Suspension> Settler<S> {
                         _ => RimStart::LOWEST,
                     };
                 }
+                seed_motion = seed
+                    .warm
+                    .pose_rates
+                    .filter(|_| same_model)
+                    .map(|r| (seed.pose, r));
                 (state, seed.active.filter(|_| same_model))
             }
             None => {
@@ -1266,9 +1310,14 @@ impl<S: Suspension> Settler<S> {
         }
         let default_set = self.default_set(&steering);
         let check_limits = self.options.check_joint_limits;
-        let mut set = seed_set
-            .filter(|s| s.fits(rows, joint_count, cols) && (check_limits || !s.has_locks()))
-            .unwrap_or(default_set);
+        let seed_set = seed_set
+            .filter(|s| s.fits(rows, joint_count, cols) && (check_limits || !s.has_locks()));
+        let mut set = seed_set.unwrap_or(default_set);
+        // A seed that knows how its unknowns move with the pose starts the solve from the
+        // first-order prediction (its error is second order in the pose's move instead of first).
+        if let (Some((seed_pose, rates)), Some(_)) = (seed_motion, seed_set) {
+            predict(&mut initial, &rates, &seed_pose, &pose, cols);
+        }
         // A seed's set that no longer solves is dropped once for the default one.
         let mut may_restart = set != default_set;
         let mut params = initial;
@@ -1307,6 +1356,12 @@ impl<S: Suspension> Settler<S> {
                     continue;
                 }
                 self.last_set_changes = changes;
+                let mut configuration = configuration;
+                configuration.warm.pose_rates = self.pose_rates(&set, cols).or_else(|| {
+                    seed_motion
+                        .filter(|_| Some(set) == seed_set)
+                        .map(|(_, r)| r)
+                });
                 return Ok(configuration);
             };
             let leaving = if changes < MAX_ACTIVE_SET_CHANGES {
@@ -1588,6 +1643,37 @@ impl<S: Suspension> Settler<S> {
     /// system reuses the LU factors of its last Newton step (a Jacobian a micrometre from the
     /// solution: the multipliers are good to ~1e-6 relative, plenty for their signs); other
     /// sets form the gradients. `None` for a set that is not square or singular.
+    /// `du/d(x, y, yaw)` at the last solve's solution (see [`WarmStart::pose_rates`]), from the
+    /// LU factors of its last Newton step; `None` off the plain system (every wheel touching,
+    /// no lock) or when the solve took no step (no factors).
+    fn pose_rates(&self, set: &ActiveSet, cols: usize) -> Option<[[f64; 3]; MAX_UNKNOWNS]> {
+        let rows = self.work.rows;
+        if rows != cols || *set != ActiveSet::all_contacts(rows) || !self.lu.is_factored() {
+            return None;
+        }
+        let mut b = [[0.0; MAX_UNKNOWNS]; 3];
+        for i in 0..rows {
+            let d_pose = self.work.pose_gradient(i);
+            for (column, d) in b.iter_mut().zip(d_pose) {
+                column[i] = d;
+            }
+        }
+        if !self.lu.solve_many(&mut b) {
+            return None;
+        }
+        let mut rates = [[0.0; 3]; MAX_UNKNOWNS];
+        for (c, column) in b.iter().enumerate() {
+            for (rate, v) in rates.iter_mut().zip(column.iter()).take(cols) {
+                rate[c] = -v;
+            }
+        }
+        rates
+            .iter()
+            .take(cols)
+            .all(|r| r.iter().all(|v| v.is_finite()))
+            .then_some(rates)
+    }
+
     fn reactions(
         &self,
         set: &ActiveSet,
@@ -2011,14 +2097,47 @@ impl<S: Suspension> Settler<S> {
             joint_count: self.suspension.joint_names().len().min(MAX_JOINTS),
             contacts,
             contact_angles: angles,
-            contact_slopes: w.slopes,
-            contact_angle_sin_cos: angle_sin_cos,
+            warm: WarmStart {
+                slopes: w.slopes,
+                sin_cos: angle_sin_cos,
+                pose_rates: None,
+            },
             wheel_count: w.rows,
             contact_model: Some(self.contact),
             active: Some(*set),
             touch_tolerance_m: self.options.tolerance_m,
             joints_at_limit,
         }
+    }
+}
+
+/// Moves the unknowns `u` (z, roll, pitch, coordinates…) of a configuration settled at `from`
+/// to their first-order prediction at `to`, `u + (du/dpose)·Δpose` (the yaw's change wrapped).
+/// A prediction that moves z by more than 0.25 m or an angle by more than 0.5 rad (the settle's
+/// trust limits per Newton step) is scaled down to them: far from the seed it is no better
+/// than the seed itself.
+fn predict(
+    u: &mut [f64; MAX_UNKNOWNS],
+    rates: &[[f64; 3]; MAX_UNKNOWNS],
+    from: &PlanarPose,
+    to: &PlanarPose,
+    cols: usize,
+) {
+    let d = [to.x - from.x, to.y - from.y, wrap_angle(to.yaw - from.yaw)];
+    let mut du = [0.0; MAX_UNKNOWNS];
+    let mut scale = 1.0_f64;
+    for (j, (out, r)) in du.iter_mut().zip(rates).enumerate().take(cols) {
+        *out = r[0] * d[0] + r[1] * d[1] + r[2] * d[2];
+        let limit = if j == 0 { 0.25 } else { 0.5 };
+        if out.abs() > limit {
+            scale = scale.min(limit / out.abs());
+        }
+    }
+    if !du.iter().all(|v| v.is_finite()) {
+        return;
+    }
+    for (v, d) in u.iter_mut().zip(du).take(cols) {
+        *v += scale * d;
     }
 }
 
@@ -2033,4 +2152,49 @@ fn check_pose(pose: &PlanarPose) -> Result<(), SettleError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ContactModel, RockerBogie};
+
+    /// The first-order rates a settle keeps for its warm starts are the implicit function
+    /// theorem's derivatives: they agree with [`Settler::sensitivity`], which finds the
+    /// contacts again (to 1e-9 m) and solves its own system at the solution.
+    #[test]
+    fn the_kept_pose_rates_are_the_sensitivity() {
+        let terrain = roughtraj_testkit::oracle_waves().expect("valid waves");
+        let mut settler = Settler::new(
+            RockerBogie::rocky7(),
+            ContactModel::Disc,
+            SettleOptions::default(),
+        );
+        let mut seed = None;
+        for k in 0..8 {
+            let pose = PlanarPose {
+                x: -0.6 + 0.1 * f64::from(k),
+                y: 0.2 - 0.05 * f64::from(k),
+                yaw: 0.4 + 0.02 * f64::from(k),
+            };
+            let c = settler
+                .settle(&terrain, pose, seed.as_ref(), &[])
+                .expect("settles");
+            let rates = c.warm.pose_rates.expect("the settle took a Newton step");
+            let s = settler.sensitivity(&terrain, &c, &[]).expect("derivatives");
+            for (axis, d) in [&s.x, &s.y, &s.yaw].into_iter().enumerate() {
+                let expected = [d.z, d.roll, d.pitch]
+                    .into_iter()
+                    .chain(d.coordinates().iter().copied());
+                for (j, e) in expected.enumerate() {
+                    let got = rates[j][axis];
+                    assert!(
+                        (got - e).abs() <= 1e-5 * (1.0 + e.abs()),
+                        "pose {k}, unknown {j}, axis {axis}: kept {got}, sensitivity {e}"
+                    );
+                }
+            }
+            seed = Some(c);
+        }
+    }
 }

@@ -131,28 +131,59 @@ impl SquareLu {
     }
 
     /// Solves `A x = b` in place with the factors; `false` without valid factors.
-    #[allow(clippy::needless_range_loop)]
     pub(crate) fn solve(&self, b: &mut [f64; MAX_UNKNOWNS]) -> bool {
+        self.solve_many(std::slice::from_mut(b))
+    }
+
+    /// Solves `A x = b` in place for every right-hand side of `bs`; `false` without valid
+    /// factors.
+    pub(crate) fn solve_many(&self, bs: &mut [[f64; MAX_UNKNOWNS]]) -> bool {
         if !self.factored {
             return false;
         }
-        let n = self.n;
-        let mut y = [0.0; MAX_UNKNOWNS];
-        for i in 0..n {
+        // One instance per size, as for the factorisation.
+        for b in bs {
+            match self.n {
+                1 => self.solve_fixed::<1>(b),
+                2 => self.solve_fixed::<2>(b),
+                3 => self.solve_fixed::<3>(b),
+                4 => self.solve_fixed::<4>(b),
+                5 => self.solve_fixed::<5>(b),
+                6 => self.solve_fixed::<6>(b),
+                7 => self.solve_fixed::<7>(b),
+                8 => self.solve_fixed::<8>(b),
+                9 => self.solve_fixed::<9>(b),
+                10 => self.solve_fixed::<10>(b),
+                11 => self.solve_fixed::<11>(b),
+                _ => return false,
+            }
+        }
+        true
+    }
+
+    #[allow(clippy::needless_range_loop)]
+    fn solve_fixed<const N: usize>(&self, b: &mut [f64; MAX_UNKNOWNS]) {
+        if N > MAX_UNKNOWNS {
+            return;
+        }
+        // L y = P b (forward, unit diagonal).
+        let mut y = [0.0; N];
+        for i in 0..N {
             let mut v = b[self.perm[i]];
             for j in 0..i {
                 v -= self.a[i][j] * y[j];
             }
             y[i] = v;
         }
-        for i in (0..n).rev() {
+        // U x = y (backward).
+        for i in (0..N).rev() {
             let mut v = y[i];
-            for j in i + 1..n {
-                v -= self.a[i][j] * b[j];
+            for j in i + 1..N {
+                v -= self.a[i][j] * y[j];
             }
-            b[i] = v / self.a[i][i];
+            y[i] = v / self.a[i][i];
         }
-        true
+        b[..N].copy_from_slice(&y);
     }
 
     /// Solves `Aᵀ x = b` in place with the factors (`P A = L U`, so `Uᵀ Lᵀ P x = b`); `false`

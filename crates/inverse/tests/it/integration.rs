@@ -48,6 +48,7 @@ fn the_estimate_matches_the_true_integration_error() {
     let paper_steps = SimOptions::paper();
     for (name, actuation, sim) in [
         ("euler 2.5 cm, ideal", &ideal, paper_steps),
+        ("default, ideal", &ideal, SimOptions::default()),
         ("default, lag", &lag, SimOptions::default()),
         (
             "rk4 10 cm, lag",

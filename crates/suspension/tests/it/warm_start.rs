@@ -92,9 +92,10 @@ fn warm_settles_along_a_path_take_one_newton_step_and_few_terrain_samples() {
             "{} Newton steps at {pose:?}",
             c.iterations
         );
-        // A warm settle is three evaluations: at the seed (about two samples per wheel), after
-        // the first Newton step (about one), and after the second, whose contacts moved by
-        // micrometres and are measured on the last sampled tangent planes (none).
+        // A warm settle is at most three evaluations: at the seed's first-order prediction
+        // (about two samples per wheel), after the first Newton step (about one), and — when
+        // the prediction was poor — after a second, whose contacts moved by micrometres and
+        // are measured on the last sampled tangent planes (none).
         assert!(settler.last_evaluations() <= 3);
         assert!(taken >= 6 * (settler.last_evaluations() - 1));
         assert!(c.max_residual <= 1e-9);
@@ -243,4 +244,47 @@ fn a_loose_rim_tolerance_stays_within_its_curvature_bound() {
             }
         }
     }
+}
+
+#[test]
+fn a_seed_predicted_to_first_order_settles_in_two_evaluations() {
+    // Each settle keeps du/dpose (the implicit function theorem on its last factors), and a
+    // settle seeded with it starts from u + (du/dpose)·Δpose: the start's residual is second
+    // order in the 2.5 cm move, so one Newton step reaches 1e-9 m. Without the prediction
+    // (the seed's own state) this path takes three evaluations per settle.
+    let terrain = Counting::new(Waves::oracle());
+    let mut settler = rocky7_disc();
+    let mut cold = rocky7_disc();
+    let poses = path();
+    let mut previous = settler.settle(&terrain, poses[0], None, &[]).unwrap();
+    terrain.take();
+    let (mut samples, mut evaluations, mut one_step) = (0, 0, 0);
+    for pose in &poses[1..] {
+        let c = settler
+            .settle(&terrain, *pose, Some(&previous), &[])
+            .unwrap();
+        samples += terrain.take();
+        evaluations += settler.last_evaluations();
+        one_step += usize::from(c.iterations == 1);
+        assert!(c.max_residual <= 1e-9);
+        let reference = cold.settle(&terrain, *pose, None, &[]).unwrap();
+        terrain.take();
+        let d = max_state_difference(&c, &reference);
+        assert!(d < 1e-8, "predicted and cold settles differ by {d:e}");
+        previous = c;
+    }
+    let settles = (poses.len() - 1) as f64;
+    eprintln!(
+        "predicted warm settle: {:.2} evaluations, {:.2} samples, {one_step} of {settles} in one step",
+        evaluations as f64 / settles,
+        samples as f64 / settles
+    );
+    assert!(
+        evaluations as f64 / settles <= 2.1,
+        "{evaluations} evaluations"
+    );
+    assert!(
+        one_step as f64 >= 0.9 * settles,
+        "{one_step} one-step settles"
+    );
 }
