@@ -663,14 +663,17 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             // achieved velocity at the stage times rather than an interpolation: exact for
             // memoryless actuation (slip), and as accurate as the actuators' own
             // discretisation otherwise.
-            let (next, ds, u1) = match integrator {
+            // The step's end is settled from the stage settled nearest to it (RK4: the fourth
+            // stage, millimetres away; midpoint: the half step), whose first-order prediction
+            // (see `Settler::settle`) is then nearly exact.
+            let (next, ds, u1, nearest) = match integrator {
                 Integrator::Euler => {
                     let u1 = self
                         .actuation
                         .step(h, cmd1, attitude)
                         .map_err(actuation_error(k + 1, t1))?;
                     let r = rate(pose, attitude, u);
-                    (advance(pose, r, h), u.v.abs() * h, u1)
+                    (advance(pose, r, h), u.v.abs() * h, u1, None)
                 }
                 Integrator::Midpoint => {
                     let um = self
@@ -687,7 +690,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .actuation
                         .step(h - 0.5 * h, cmd1, am)
                         .map_err(actuation_error(k + 1, t1))?;
-                    (advance(pose, r2, h), um.v.abs() * h, u1)
+                    (advance(pose, r2, h), um.v.abs() * h, u1, cm)
                 }
                 Integrator::Rk4 => {
                     let um = self
@@ -718,7 +721,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         dyaw: (k1.dyaw + 2.0 * k2.dyaw + 2.0 * k3.dyaw + k4.dyaw) / 6.0,
                     };
                     let ds = (u.v.abs() + 4.0 * um.v.abs() + u1.v.abs()) / 6.0 * h;
-                    (advance(pose, r, h), ds, u1)
+                    (advance(pose, r, h), ds, u1, c4)
                 }
             };
             if !(next.x.is_finite() && next.y.is_finite() && next.yaw.is_finite()) {
@@ -729,7 +732,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                 terrain,
                 source,
                 pose,
-                state.configuration.as_ref(),
+                nearest.as_ref().or(state.configuration.as_ref()),
                 k + 1,
                 t1,
             )?;

@@ -277,7 +277,8 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             let config = state.configuration;
             let attitude = attitude_of(config.as_ref());
             let cmd1 = grid.command(controls, t1, &mut cmd_dot)?;
-            let (next, next_dot, ds, u1) = match integrator {
+            // As in the plain simulation: the step's end is settled from the nearest stage.
+            let (next, next_dot, ds, u1, nearest) = match integrator {
                 Integrator::Euler => {
                     let u1 = self
                         .actuation
@@ -300,6 +301,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         pose_dot.advance(&r_dot, r, h, &h_dot, np),
                         u.v.abs() * h,
                         u1,
+                        None,
                     )
                 }
                 Integrator::Midpoint => {
@@ -347,6 +349,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         pose_dot.advance(&r2_dot, r2, h, &h_dot, np),
                         um.v.abs() * h,
                         u1,
+                        cm,
                     )
                 }
                 Integrator::Rk4 => {
@@ -417,6 +420,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         pose_dot.advance(&r_dot, r, h, &h_dot, np),
                         ds,
                         u1,
+                        c4,
                     )
                 }
             };
@@ -425,7 +429,14 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             }
             pose = next;
             pose_dot = next_dot;
-            let config = self.settle(terrain, source, pose, config.as_ref(), k + 1, t1)?;
+            let config = self.settle(
+                terrain,
+                source,
+                pose,
+                nearest.as_ref().or(config.as_ref()),
+                k + 1,
+                t1,
+            )?;
             attitude_dot =
                 self.attitude_tangent(terrain, config.as_ref(), pose, &pose_dot, np, k + 1, t1)?;
             u = u1;
