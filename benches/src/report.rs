@@ -228,7 +228,7 @@ pub fn markdown(r: &Results) -> String {
                 "finite differences of the full model at every iteration (the paper's method)",
             JacobianStrategy::Broyden => "Broyden updates after one finite-difference Jacobian",
             JacobianStrategy::Surrogate =>
-                "forward differences of the frozen-attitude surrogate (the last full simulation's attitudes replayed; the default)",
+                "forward differences of the linearised-attitude surrogate (the last full simulation's attitudes replayed, corrected to first order for the displaced path; the default)",
             JacobianStrategy::Sensitivity =>
                 "exact derivatives by tangent propagation (one simulation per iteration yields residual and Jacobian)",
         },

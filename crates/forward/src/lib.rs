@@ -67,8 +67,8 @@ mod tangent;
 pub use controls::{Controls, MAX_DEGREE, MAX_PARAMS, PolynomialControls, SpeedProfile};
 pub use error::ForwardError;
 pub use simulate::{
-    IdentityActuation, Integrator, SimOptions, Simulator, StartState, TerrainMode, Trajectory,
-    VehicleState, wrap_angle,
+    IdentityActuation, Integrator, ReplayPoint, SimOptions, Simulator, StartState, TerrainMode,
+    Trajectory, VehicleState, wrap_angle,
 };
 pub use tangent::TerminalJacobian;
 

@@ -222,7 +222,7 @@ impl Trajectory {
 }
 
 /// Where a simulation's attitude (roll, pitch) comes from: the one switch between the 3D
-/// model, the frozen-attitude surrogate and the flat (2D) model.
+/// model, the frozen- and linearised-attitude surrogates and the flat (2D) model.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum AttitudeSource<'a> {
     /// Settle the suspension on the terrain at every stage.
@@ -230,8 +230,73 @@ pub(crate) enum AttitudeSource<'a> {
     /// Replay recorded attitudes (step k sees entry k; stages interpolate towards k + 1); the
     /// terrain is not queried.
     Replay(&'a [Attitude]),
+    /// Replay recorded attitudes corrected to first order for the stage's pose:
+    /// `a + (∂a/∂pose)·(pose − recorded pose)` (step k sees entry k; stages interpolate
+    /// towards k + 1); the terrain is not queried.
+    ReplayLinear(&'a [ReplayPoint]),
     /// Level: attitude zero, z = 0; the terrain is not queried.
     Level,
+}
+
+/// One recorded sample of a simulation for [`Simulator::simulate_terminal_replaying_linear`]:
+/// its pose, its attitude, and how that attitude moves with the pose.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReplayPoint {
+    /// World x, y (m) and yaw (rad) of the sample.
+    pub pose: [f64; 3],
+    /// Its roll and pitch.
+    pub attitude: Attitude,
+    /// `[[∂roll/∂x, ∂roll/∂y, ∂roll/∂yaw], [∂pitch/∂x, ∂pitch/∂y, ∂pitch/∂yaw]]` (zero: the
+    /// attitude held, as [`Simulator::simulate_terminal_replaying`]).
+    pub rates: [[f64; 3]; 2],
+}
+
+impl ReplayPoint {
+    /// The replay point of a recorded sample: its pose and attitude, with the settle's
+    /// attitude rates ([`Configuration::attitude_rates`]) when its configuration kept them.
+    pub fn of(sample: &VehicleState) -> ReplayPoint {
+        ReplayPoint {
+            pose: [sample.x, sample.y, sample.yaw],
+            attitude: Attitude::new(sample.roll, sample.pitch),
+            rates: sample
+                .configuration
+                .as_ref()
+                .and_then(Configuration::attitude_rates)
+                .unwrap_or_default(),
+        }
+    }
+
+    /// The attitude at fraction `w` from `self` towards `next` (interpolated linearly, the yaw
+    /// difference wrapped), corrected to first order for the vehicle being at `pose`.
+    fn at(&self, next: &ReplayPoint, w: f64, pose: Pose3) -> Attitude {
+        let lerp = |a: f64, b: f64| a + (b - a) * w;
+        let d_yaw_rec = wrap_angle(next.pose[2] - self.pose[2]);
+        let rec = [
+            lerp(self.pose[0], next.pose[0]),
+            lerp(self.pose[1], next.pose[1]),
+            self.pose[2] + d_yaw_rec * w,
+        ];
+        let d = [
+            pose.x - rec[0],
+            pose.y - rec[1],
+            wrap_angle(pose.yaw - rec[2]),
+        ];
+        let correct = |base: f64, r0: &[f64; 3], r1: &[f64; 3]| {
+            base + (0..3).map(|j| lerp(r0[j], r1[j]) * d[j]).sum::<f64>()
+        };
+        Attitude {
+            roll: correct(
+                lerp(self.attitude.roll, next.attitude.roll),
+                &self.rates[0],
+                &next.rates[0],
+            ),
+            pitch: correct(
+                lerp(self.attitude.pitch, next.attitude.pitch),
+                &self.rates[1],
+                &next.rates[1],
+            ),
+        }
+    }
 }
 
 impl<'a> AttitudeSource<'a> {
@@ -448,6 +513,38 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         )
     }
 
+    /// Simulates the *linearised-attitude* model and returns the terminal state: as
+    /// [`simulate_terminal_replaying`](Self::simulate_terminal_replaying), but each stage sees
+    /// the recorded attitude corrected to first order for where the vehicle is,
+    /// `a + (∂a/∂pose)·(pose − recorded pose)` ([`ReplayPoint`]). For nearby controls its
+    /// differences approximate the full model's derivatives to first order in the attitude's
+    /// response to the path's displacement, which the frozen replay leaves out. The terrain is
+    /// not queried.
+    ///
+    /// # Errors
+    /// As [`Simulator::simulate_terminal`]; [`ForwardError::NoAttitudes`] when `points` is
+    /// empty.
+    pub fn simulate_terminal_replaying_linear<C: Controls>(
+        &mut self,
+        start: &StartState,
+        controls: &C,
+        steps: Option<usize>,
+        points: &[ReplayPoint],
+    ) -> Result<VehicleState, ForwardError> {
+        if points.is_empty() {
+            return Err(ForwardError::NoAttitudes);
+        }
+        let flat = Plane::FLAT;
+        self.run(
+            &flat,
+            start,
+            controls,
+            steps,
+            AttitudeSource::ReplayLinear(points),
+            &mut |_| {},
+        )
+    }
+
     /// Simulates and hands every sample (the start included) to `sink` as it is computed;
     /// returns the terminal state. Allocation-free per step: a caller that keeps its own buffer
     /// records trajectories without allocating.
@@ -585,9 +682,15 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         let integrator = self.options.integrator;
         let source = source.for_options(&self.options);
         // The attitude of step k at fraction w of it: the settled one, or the replayed one.
-        let replayed = |k: usize, w: f64| -> Option<Attitude> {
-            let AttitudeSource::Replay(a) = source else {
-                return None;
+        let replayed = |k: usize, w: f64, pose: Pose3| -> Option<Attitude> {
+            let a = match source {
+                AttitudeSource::Replay(a) => a,
+                AttitudeSource::ReplayLinear(points) => {
+                    let at =
+                        |i: usize| points.get(i).or(points.last()).copied().unwrap_or_default();
+                    return Some(at(k).at(&at(k + 1), w, pose));
+                }
+                _ => return None,
             };
             let at = |i: usize| a.get(i).or(a.last()).copied().unwrap_or_default();
             let (a0, a1) = (at(k), at(k + 1));
@@ -615,7 +718,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         dt: f64,
         integrator: Integrator,
         source: AttitudeSource<'_>,
-        replayed: &dyn Fn(usize, f64) -> Option<Attitude>,
+        replayed: &dyn Fn(usize, f64, Pose3) -> Option<Attitude>,
         sink: &mut dyn FnMut(&VehicleState),
     ) -> Result<VehicleState, ForwardError> {
         let p = start.pose;
@@ -632,7 +735,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         // The actuators start in steady state at the start velocity; with slip the ground
         // velocity they achieve at t = 0⁺ is a fraction of it.
         let mut u = start.velocity;
-        let attitude0 = replayed(0, 0.0).unwrap_or_else(|| attitude_of(config.as_ref()));
+        let attitude0 = replayed(0, 0.0, pose).unwrap_or_else(|| attitude_of(config.as_ref()));
         if let Some(achieved) = self
             .actuation
             .current_velocity(attitude0)
@@ -653,7 +756,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             let t1 = if k + 1 == n { t_f } else { (k + 1) as f64 * dt };
             let h = t1 - t0;
             let attitude =
-                replayed(k, 0.0).unwrap_or_else(|| attitude_of(state.configuration.as_ref()));
+                replayed(k, 0.0, pose).unwrap_or_else(|| attitude_of(state.configuration.as_ref()));
             let cmd1 = controls.command(t1);
             let tm = t0 + 0.5 * h;
             let actuation_error =
@@ -684,7 +787,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let pm = advance(pose, r1, 0.5 * h);
                     let cm =
                         self.settle(terrain, source, pm, state.configuration.as_ref(), k + 1, tm)?;
-                    let am = replayed(k, 0.5).unwrap_or_else(|| attitude_of(cm.as_ref()));
+                    let am = replayed(k, 0.5, pm).unwrap_or_else(|| attitude_of(cm.as_ref()));
                     let r2 = rate(pm, am, um);
                     let u1 = self
                         .actuation
@@ -701,11 +804,11 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let p2 = advance(pose, k1, 0.5 * h);
                     let c2 =
                         self.settle(terrain, source, p2, state.configuration.as_ref(), k + 1, tm)?;
-                    let a2 = replayed(k, 0.5).unwrap_or_else(|| attitude_of(c2.as_ref()));
+                    let a2 = replayed(k, 0.5, p2).unwrap_or_else(|| attitude_of(c2.as_ref()));
                     let k2 = rate(p2, a2, um);
                     let p3 = advance(pose, k2, 0.5 * h);
                     let c3 = self.settle(terrain, source, p3, c2.as_ref(), k + 1, tm)?;
-                    let a3 = replayed(k, 0.5).unwrap_or_else(|| attitude_of(c3.as_ref()));
+                    let a3 = replayed(k, 0.5, p3).unwrap_or_else(|| attitude_of(c3.as_ref()));
                     let k3 = rate(p3, a3, um);
                     let u1 = self
                         .actuation
@@ -713,7 +816,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .map_err(actuation_error(k + 1, t1))?;
                     let p4 = advance(pose, k3, h);
                     let c4 = self.settle(terrain, source, p4, c3.as_ref(), k + 1, t1)?;
-                    let a4 = replayed(k, 1.0).unwrap_or_else(|| attitude_of(c4.as_ref()));
+                    let a4 = replayed(k, 1.0, p4).unwrap_or_else(|| attitude_of(c4.as_ref()));
                     let k4 = rate(p4, a4, u1);
                     let r = Rate {
                         dx: (k1.dx + 2.0 * k2.dx + 2.0 * k3.dx + k4.dx) / 6.0,

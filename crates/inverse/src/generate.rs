@@ -337,7 +337,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                             .trajectory
                             .samples
                             .iter()
-                            .map(|s| roughtraj_actuator::Attitude::new(s.roll, s.pitch))
+                            .map(roughtraj_forward::ReplayPoint::of)
                             .collect(),
                     }
                 }),

@@ -17,12 +17,15 @@
 //!
 //! # Jacobians ([`JacobianStrategy`])
 //! A forward-difference Jacobian costs n full-model simulations per iteration, most of a solve's
-//! time. The default 3D solve differentiates a cheap surrogate instead: the *frozen-attitude*
-//! model, the full model with the suspension replaced by the roll and pitch that the last full
-//! simulation (at the current point) recorded, replayed step by step. It needs no settles (~20–40×
-//! cheaper per simulation), reproduces that simulation's motion exactly for Euler steps, and
-//! misses only how the attitude would change with the path, so Newton's steps on its Jacobian
-//! converge nearly as fast as on the exact one. Every full-model simulation is then a Newton
+//! time. The default 3D solve differentiates a cheap surrogate instead: the
+//! *linearised-attitude* model, the full model with the suspension replaced by the roll and
+//! pitch that the last full simulation (at the current point) recorded, replayed step by step
+//! and corrected to first order for the displaced path with the settles' attitude rates
+//! (`∂(roll, pitch)/∂(x, y, yaw)`, kept by every settle). It needs no settles (~20–40× cheaper
+//! per simulation) and its differences approach the exact derivatives (within 5e-4 on the §6.1
+//! crater, where the plain *frozen-attitude* replay was 8e-2 off), so Newton's steps on its
+//! Jacobian converge as fast as on the exact one (crater: 3/2/2/2 iterations for the
+//! ideal/lag/slip/lag + slip variants, as with exact derivatives). Every full-model simulation is then a Newton
 //! step; the full model is differentiated only when the scaled residual fails to shrink by 20% or
 //! a step fails (the Newton engine's `refresh_jacobian` hook then retries from the same point
 //! with the exact Jacobian). The residuals are always the full model's, so the answer meets the

@@ -35,12 +35,13 @@ pub enum JacobianStrategy {
     /// or a step fails.
     Broyden,
     /// Forward differences of a cheap surrogate of the full model at every iteration: the
-    /// *frozen-attitude* model, which replays the roll and pitch the last full simulation
+    /// *linearised-attitude* model, which replays the roll and pitch the last full simulation
     /// recorded step by step instead of settling the suspension (~20–40× cheaper per
-    /// simulation; for Euler steps it reproduces that simulation's motion exactly, and misses
-    /// only how the attitude changes with the path). Every full-model simulation is then a
-    /// Newton step; the full model is differentiated only when progress stalls or a step
-    /// fails. The default.
+    /// simulation), each corrected to first order for the displaced path with the settles'
+    /// attitude rates (roughtraj_forward's `simulate_terminal_replaying_linear`; on the §6.1
+    /// crater its Jacobian is within 5e-4 of the exact one, where holding the attitudes was
+    /// 8e-2 off). Every full-model simulation is then a Newton step; the full model is
+    /// differentiated only when progress stalls or a step fails. The default.
     #[default]
     Surrogate,
     /// Exact derivatives of the full model by forward sensitivity (tangent) propagation through

@@ -3,9 +3,9 @@
 //! finite differences of the forward model (paper eq. 4) with the step count held fixed, or by
 //! Broyden's rank-one updates between them.
 
-use roughtraj_actuator::{ActuationModel, Attitude};
+use roughtraj_actuator::ActuationModel;
 use roughtraj_forward::{
-    Controls, ForwardError, MAX_PARAMS, PolynomialControls, Simulator, StartState,
+    Controls, ForwardError, MAX_PARAMS, PolynomialControls, ReplayPoint, Simulator, StartState,
     TerminalJacobian, VehicleState,
 };
 use roughtraj_newton::{JacobianMut, Problem};
@@ -46,8 +46,9 @@ enum JacobianSource {
     /// accepted step; exact again when progress stalls or a step fails. The last Jacobian
     /// handed out, where, and the residuals there.
     Broyden { last: Option<Approximation> },
-    /// Forward differences of the frozen-attitude model at p: the attitudes the full simulation
-    /// at p recorded, replayed step by step (no settles). Exact when progress stalls, a step
+    /// Forward differences of the linearised-attitude model at p: the attitudes the full
+    /// simulation at p recorded, replayed step by step (no settles) and corrected to first
+    /// order for the displaced path (`ReplayPoint`). Exact when progress stalls, a step
     /// fails, or no recording at p is at hand (the 3D solve records every residual evaluation,
     /// so in practice only the first two apply). The residuals where it last handed one out.
     Surrogate {
@@ -67,8 +68,9 @@ pub(crate) struct KnownEvaluation {
     pub p: [f64; MAX_PARAMS],
     pub steps: usize,
     pub state: VehicleState,
-    /// The attitude of every sample of that evaluation (for the frozen-attitude surrogate).
-    pub attitudes: Vec<Attitude>,
+    /// The pose, attitude and attitude rates of every sample of that evaluation (for the
+    /// linearised-attitude surrogate).
+    pub attitudes: Vec<ReplayPoint>,
     /// Its exact Jacobian, if the evaluation computed one (the sensitivity strategy).
     pub jacobian: Option<TerminalJacobian>,
 }
@@ -100,9 +102,9 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     recorded: Vec<VehicleState>,
     recorded_p: Option<[f64; MAX_PARAMS]>,
     /// The attitudes of the last full-model residual evaluation, and where it was.
-    attitudes: Vec<Attitude>,
+    attitudes: Vec<ReplayPoint>,
     attitudes_p: Option<[f64; MAX_PARAMS]>,
-    /// Simulations run the frozen-attitude model (while the surrogate is differentiated).
+    /// Simulations run the linearised-attitude model (while the surrogate is differentiated).
     replaying: bool,
     /// Forward simulations run.
     pub evaluations: usize,
@@ -110,7 +112,7 @@ pub(crate) struct TrajectoryProblem<'a, S: Suspension, A: ActuationModel, T: Ter
     pub exact_jacobians: usize,
     /// Jacobians by a Broyden update or the surrogate strategy.
     pub approximate_jacobians: usize,
-    /// Simulations of the surrogate model (frozen-attitude or flat-terrain).
+    /// Simulations of the surrogate model (linearised-attitude or flat-terrain).
     pub surrogate_evaluations: usize,
 }
 
@@ -244,7 +246,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
             }
             None if self.replaying => {
                 self.evaluations += 1;
-                self.sim.simulate_terminal_replaying(
+                self.sim.simulate_terminal_replaying_linear(
                     self.start,
                     &self.controls,
                     Some(n),
@@ -269,7 +271,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
                 let (buffer, attitudes) = (&mut self.recorded, &mut self.attitudes);
                 let mut recording = |s: &VehicleState| {
                     buffer.push(*s);
-                    attitudes.push(Attitude::new(s.roll, s.pitch));
+                    attitudes.push(ReplayPoint::of(s));
                 };
                 let mut ignoring = |_: &VehicleState| {};
                 let sink: &mut dyn FnMut(&VehicleState) = if record {
@@ -408,7 +410,7 @@ impl<'a, S: Suspension, A: ActuationModel, T: Terrain + ?Sized> TrajectoryProble
         })
     }
 
-    /// The frozen-attitude surrogate's forward-difference Jacobian at `p` (the last evaluated
+    /// The linearised-attitude surrogate's forward-difference Jacobian at `p` (the last evaluated
     /// point), with the step count of the last evaluation; None when the attitudes recorded
     /// there are not at hand.
     fn surrogate_at(

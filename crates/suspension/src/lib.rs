@@ -299,6 +299,17 @@ impl Configuration {
             .count()
     }
 
+    /// How this configuration's roll and pitch move with its pose, when the settle kept it:
+    /// `[[∂roll/∂x, ∂roll/∂y, ∂roll/∂yaw], [∂pitch/∂x, ∂pitch/∂y, ∂pitch/∂yaw]]` (per m, m,
+    /// rad), the implicit function theorem on the converged contact system (the warm start's
+    /// first-order rates, see [`Settler::settle`]). `None` for a hand-made configuration, one
+    /// settled with a lifted wheel or a locked joint, or a cold settle that took no Newton step.
+    /// To about 1e-5 relative (the factors are those of the settle's last step); use
+    /// [`Settler::sensitivity`] for the exact derivatives, steering included.
+    pub fn attitude_rates(&self) -> Option<[[f64; 3]; 2]> {
+        self.warm.pose_rates.map(|r| [r[1], r[2]])
+    }
+
     /// Body-to-world rotation `Rz(yaw)·Ry(pitch)·Rx(roll)`.
     pub fn rotation(&self) -> nalgebra::Matrix3<f64> {
         suspension::rot_z(self.pose.yaw)

@@ -260,3 +260,86 @@ fn the_jacobian_simulation_hands_out_the_same_samples() {
         assert_eq!(plain.samples, samples, "{integrator:?}");
     }
 }
+
+/// Forward differences along parameter `p` of a replay of the recorded simulation: frozen
+/// (attitudes held) or linearised (attitudes corrected for the displaced path).
+fn replay_difference(
+    s: &mut Simulator<RockerBogie, Actuation>,
+    controls: &PolynomialControls,
+    p: usize,
+    steps: usize,
+    recorded: &roughtraj_forward::Trajectory,
+    linear: bool,
+) -> [f64; 5] {
+    let points: Vec<roughtraj_forward::ReplayPoint> = recorded
+        .samples
+        .iter()
+        .map(roughtraj_forward::ReplayPoint::of)
+        .collect();
+    let frozen: Vec<roughtraj_actuator::Attitude> = points.iter().map(|q| q.attitude).collect();
+    let mut run = |c: &PolynomialControls| {
+        components(&if linear {
+            s.simulate_terminal_replaying_linear(&start(), c, Some(steps), &points)
+                .unwrap()
+        } else {
+            s.simulate_terminal_replaying(&start(), c, Some(steps), &frozen)
+                .unwrap()
+        })
+    };
+    let h = step_for(p);
+    let mut plus = *controls;
+    let mut params = controls.params().to_vec();
+    params[p] += h;
+    plus.set_params(&params).unwrap();
+    let (a, b) = (run(&plus), run(controls));
+    let mut out = [0.0; 5];
+    for i in 0..5 {
+        out[i] = (a[i] - b[i]) / h;
+    }
+    out
+}
+
+#[test]
+fn the_linearised_replay_differentiates_like_the_full_model() {
+    // The inverse solver's surrogate Jacobian: differences of a replay of the last full
+    // simulation. Holding the recorded attitudes (frozen) leaves out how the attitude follows
+    // the displaced path; correcting them to first order with the settles' attitude rates
+    // puts that term back, so the differences approach the exact (tangent) Jacobian.
+    for (name, terrain) in [("crater", &crater() as &dyn Terrain), ("rough", &rough())] {
+        let mut s = sim(Actuation::rocky7_ideal(), Integrator::Rk4);
+        let c = controls();
+        let steps = s.step_count(terrain, &c).unwrap();
+        let recorded = s
+            .simulate_trajectory(terrain, &start(), &c, Some(steps))
+            .unwrap();
+        assert!(
+            recorded.samples.iter().skip(1).all(|q| q
+                .configuration
+                .as_ref()
+                .is_some_and(|k| k.attitude_rates().is_some())),
+            "{name}: every settled sample keeps its attitude rates"
+        );
+        let exact = s
+            .simulate_terminal_jacobian(terrain, &start(), &c, Some(steps))
+            .unwrap();
+        let (mut worst_linear, mut worst_frozen) = (0.0_f64, 0.0_f64);
+        for p in 0..5 {
+            let e = tangent_components(&exact, p);
+            let scale = e.iter().take(3).fold(0.0_f64, |m, v| m.max(v.abs()));
+            let linear = replay_difference(&mut s, &c, p, steps, &recorded, true);
+            let frozen = replay_difference(&mut s, &c, p, steps, &recorded, false);
+            for i in 0..3 {
+                worst_linear = worst_linear.max((linear[i] - e[i]).abs() / scale);
+                worst_frozen = worst_frozen.max((frozen[i] - e[i]).abs() / scale);
+            }
+        }
+        eprintln!(
+            "{name}: surrogate Jacobian error, linearised {worst_linear:.2e}, frozen {worst_frozen:.2e}"
+        );
+        assert!(
+            worst_linear < 0.1 * worst_frozen,
+            "{name}: {worst_linear:e} vs {worst_frozen:e}"
+        );
+        assert!(worst_linear < 2e-3, "{name}: {worst_linear:e}");
+    }
+}
