@@ -1,0 +1,192 @@
+//! Rate and acceleration limits.
+
+use super::{Actuator, check_step};
+use crate::ActuatorError;
+
+/// Rate and acceleration limits: the output moves toward the command no faster than
+/// `max_rate` (units/s) and changes its rate by no more than `max_accel` (units/s²) per second.
+///
+/// With an acceleration limit the output brakes in time to stop exactly at the command: its
+/// rate is capped at the largest r whose discrete stopping distance (this step at r, then rates
+/// r − a·dt, r − 2a·dt, … down to the last positive one, then 0) fits in the remaining error.
+/// Either limit may be infinite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateLimit {
+    max_rate: f64,
+    max_accel: f64,
+    output: f64,
+    rate: f64,
+}
+
+impl RateLimit {
+    /// A limiter with `max_rate` (units/s) and `max_accel` (units/s²), both > 0 (infinite allowed).
+    ///
+    /// # Errors
+    /// [`ActuatorError::InvalidLimit`] for a limit ≤ 0 or NaN.
+    pub fn new(max_rate: f64, max_accel: f64) -> Result<Self, ActuatorError> {
+        if max_rate.is_nan() || max_rate <= 0.0 {
+            return Err(ActuatorError::InvalidLimit {
+                which: "rate",
+                value: max_rate,
+            });
+        }
+        if max_accel.is_nan() || max_accel <= 0.0 {
+            return Err(ActuatorError::InvalidLimit {
+                which: "acceleration",
+                value: max_accel,
+            });
+        }
+        Ok(Self {
+            max_rate,
+            max_accel,
+            output: 0.0,
+            rate: 0.0,
+        })
+    }
+
+    /// The current rate of change of the output (units/s).
+    #[must_use]
+    pub fn rate(&self) -> f64 {
+        self.rate
+    }
+
+    /// The derivatives of [`Actuator::step_unchecked`]'s output and rate from the state
+    /// before the step, branch by branch (tangent state: output, rate).
+    fn rate_limit_tangent(
+        &self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) {
+        let error = command - self.output;
+        let raw = error / dt_s;
+        let accel = self.max_accel.is_finite();
+        // Which bound binds, decided exactly as the step decides it.
+        let mut cap = self.max_rate;
+        let mut braking = None;
+        if accel {
+            let a_dt = self.max_accel * dt_s;
+            let q = error.abs() / (a_dt * dt_s);
+            let p = (((1.0 + 8.0 * q).sqrt() - 1.0) / 2.0).ceil().max(1.0);
+            let b = braking_rate(error.abs(), self.max_accel, dt_s);
+            if b < cap {
+                cap = b;
+                braking = Some(p);
+            }
+        }
+        let wanted = raw.clamp(-cap, cap);
+        let (lo, hi) = if accel {
+            let a_dt = self.max_accel * dt_s;
+            (self.rate - a_dt, self.rate + a_dt)
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        };
+        let rate = wanted.clamp(lo, hi);
+        let lands = rate == raw;
+        for (d, (o, s)) in out_dot
+            .iter_mut()
+            .zip(state.chunks_exact_mut(2))
+            .enumerate()
+        {
+            let (hd, cd) = (dt_dot[d], command_dot[d]);
+            let (y_dot, r_dot) = (s[0], s[1]);
+            let e_dot = cd - y_dot;
+            let raw_dot = e_dot / dt_s - error * hd / (dt_s * dt_s);
+            // cap = |e|/(dt·p) + a·dt·(p − 1)/2 with p piecewise constant.
+            let cap_dot = braking.map_or(0.0, |p| {
+                error.signum() * e_dot / (dt_s * p) - error.abs() * hd / (dt_s * dt_s * p)
+                    + self.max_accel * hd * (p - 1.0) / 2.0
+            });
+            let wanted_dot = if raw > cap {
+                cap_dot
+            } else if raw < -cap {
+                -cap_dot
+            } else {
+                raw_dot
+            };
+            let rate_dot = if wanted < lo {
+                r_dot - self.max_accel * hd
+            } else if wanted > hi {
+                r_dot + self.max_accel * hd
+            } else {
+                wanted_dot
+            };
+            let next = if lands {
+                cd
+            } else {
+                y_dot + rate_dot * dt_s + rate * hd
+            };
+            s[0] = next;
+            s[1] = rate_dot;
+            *o = next;
+        }
+    }
+}
+
+/// The largest rate r ≥ 0 (units/s) from which braking at `accel` in steps of `dt` covers
+/// exactly `distance`: with p = ⌈(√(1 + 8·distance/(a·dt²)) − 1)/2⌉ ≥ 1 steps,
+/// distance = dt·(p·r − a·dt·p(p − 1)/2).
+fn braking_rate(distance: f64, accel: f64, dt: f64) -> f64 {
+    let a_dt = accel * dt;
+    let q = distance / (a_dt * dt);
+    let p = (((1.0 + 8.0 * q).sqrt() - 1.0) / 2.0).ceil().max(1.0);
+    distance / (dt * p) + a_dt * (p - 1.0) / 2.0
+}
+
+impl Actuator for RateLimit {
+    fn tangent_len(&self) -> Option<usize> {
+        Some(2)
+    }
+    fn step_tangent(
+        &mut self,
+        dt_s: f64,
+        command: f64,
+        dt_dot: &[f64],
+        command_dot: &[f64],
+        state: &mut [f64],
+        out_dot: &mut [f64],
+    ) -> Result<f64, ActuatorError> {
+        self.rate_limit_tangent(dt_s, command, dt_dot, command_dot, state, out_dot);
+        self.step_unchecked(dt_s, command)
+    }
+    fn reset(&mut self, value: f64) {
+        self.output = value;
+        self.rate = 0.0;
+    }
+    fn step(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        check_step(dt_s, command)?;
+        self.step_unchecked(dt_s, command)
+    }
+    #[inline]
+    fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
+        let error = command - self.output;
+        let mut cap = self.max_rate;
+        if self.max_accel.is_finite() {
+            cap = cap.min(braking_rate(error.abs(), self.max_accel, dt_s));
+        }
+        let wanted = (error / dt_s).clamp(-cap, cap);
+        let rate = if self.max_accel.is_finite() {
+            let a_dt = self.max_accel * dt_s;
+            wanted.clamp(self.rate - a_dt, self.rate + a_dt)
+        } else {
+            wanted
+        };
+        self.rate = rate;
+        // Land exactly on the command when the step reaches it.
+        self.output = if rate == error / dt_s {
+            command
+        } else {
+            self.output + rate * dt_s
+        };
+        Ok(self.output)
+    }
+    fn output(&self) -> f64 {
+        self.output
+    }
+    fn is_identity(&self) -> bool {
+        self.max_rate == f64::INFINITY && self.max_accel == f64::INFINITY
+    }
+}
