@@ -48,6 +48,14 @@ pub trait ActuationModel: Clone + Send + Sync + std::fmt::Debug {
         None
     }
 
+    /// The time constant (s) the simulator's steps must resolve, if any
+    /// ([`Actuator::time_constant_to_resolve`]: a lag whose hold is not exact for smooth
+    /// commands, or a lag behind a delay or rate limit). By default,
+    /// [`ActuationModel::time_constant`].
+    fn time_constant_to_resolve(&self) -> Option<f64> {
+        self.time_constant()
+    }
+
     /// True when every actuator is memoryless (identity or saturation; slip is a function of
     /// the attitude): the achieved velocity is then a function of the current command and
     /// attitude, and the forward integrators keep their full order. By default,
@@ -468,6 +476,18 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
             let t = crate::dynamics::shorter(
                 w.drive.time_constant(),
                 w.steer.as_ref().and_then(Actuator::time_constant),
+            );
+            crate::dynamics::shorter(acc, t)
+        })
+    }
+
+    fn time_constant_to_resolve(&self) -> Option<f64> {
+        self.wheels.iter().fold(None, |acc, w| {
+            let t = crate::dynamics::shorter(
+                w.drive.time_constant_to_resolve(),
+                w.steer
+                    .as_ref()
+                    .and_then(Actuator::time_constant_to_resolve),
             );
             crate::dynamics::shorter(acc, t)
         })

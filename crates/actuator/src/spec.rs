@@ -23,10 +23,12 @@ pub enum StageSpec {
     Lag {
         /// Time constant (s).
         tau_s: f64,
-        /// How the command is interpolated within a step (default `linear`: the commands are
-        /// smooth functions of time, and the linear hold converges to the continuous lag at
-        /// second order; `zero` is the held-command discretisation, first order).
-        #[serde(default = "linear_hold")]
+        /// How the command is interpolated within a step (default `cubic`: the commands are
+        /// smooth functions of time, and the cubic through the last four commands converges
+        /// to the continuous lag at fourth order, with no bound on the step from τ; `linear`
+        /// and `quadratic` are second and third order, `zero` the held-command
+        /// discretisation, first order).
+        #[serde(default = "default_hold")]
         hold: Hold,
     },
     /// Transport delay of `delay_s` (s, ≥ 0) for steps of at least `min_dt_s` (s; default 1 ms).
@@ -57,8 +59,9 @@ pub enum StageSpec {
     },
 }
 
-fn linear_hold() -> Hold {
-    Hold::Linear
+/// The hold of a lag stage when a file names none.
+fn default_hold() -> Hold {
+    Hold::Cubic
 }
 
 impl StageSpec {
@@ -207,6 +210,9 @@ pub struct Rocky7Actuation {
     pub steer_limit_rad: f64,
     /// Transport delay on every actuator (s, ≥ 0). Default 0.
     pub delay_s: f64,
+    /// How the lags interpolate their commands within a step (default `cubic`, for smooth
+    /// commands; `zero` for piecewise-constant ones). See [`Hold`].
+    pub lag_hold: Hold,
     /// Smallest time step the delay lines must support (s). Default 1 ms.
     pub min_dt_s: f64,
     /// Slip model. Default none.
@@ -220,6 +226,7 @@ impl Default for Rocky7Actuation {
             steer_tau_s: 0.2,
             steer_limit_rad: std::f64::consts::FRAC_PI_3,
             delay_s: 0.0,
+            lag_hold: default_hold(),
             min_dt_s: DEFAULT_MIN_DT_S,
             slip: SlipSpec::None,
         }
@@ -245,7 +252,7 @@ impl Rocky7Actuation {
         let lag = |tau_s: f64| {
             (tau_s != 0.0).then_some(StageSpec::Lag {
                 tau_s,
-                hold: Hold::Linear,
+                hold: self.lag_hold,
             })
         };
         let limit =

@@ -61,11 +61,13 @@ pub struct SimOptions {
     /// piece of the interpolated surface is sampled by whole steps rather than straddled by
     /// one; on analytic terrains it is a guard that binds only for short features.
     pub terrain_step_fraction: f64,
-    /// No step lasts longer than this fraction of the actuation's shortest time constant
-    /// ([`ActuationModel::time_constant`]: a lag's τ), so the actuators' response is resolved.
-    /// The default 0.4 keeps the linear-hold lag's second-order error below ¼ of the default
-    /// 1 mm tolerance on the §6.1 crater (docs/models.md, the integrator study; ½ leaves
-    /// 0.29 mm).
+    /// No step lasts longer than this fraction of the shortest actuator time constant that
+    /// needs resolving ([`ActuationModel::time_constant_to_resolve`]: a lag with zero or
+    /// linear hold, or a lag behind a delay or rate limit). The default 0.4 keeps the
+    /// linear-hold lag's second-order error below ¼ of the default 1 mm tolerance on the §6.1
+    /// crater (docs/models.md, the integrator study; ½ leaves 0.29 mm). Lags with the default
+    /// cubic hold are exact for cubic commands and need no such bound: their steps are the
+    /// ideal actuators'.
     pub actuator_step_fraction: f64,
 }
 
@@ -344,7 +346,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
 
     /// Number of steps a simulation of `controls` on `terrain` takes with the current settings:
     /// max(⌈t_f / dt⌉, ⌈max|v_cmd|·t_f / ds⌉), with max|v_cmd| sampled at 33 points,
-    /// dt = min(max_dt, actuator_step_fraction · the actuation's shortest time constant) and
+    /// dt = min(max_dt, actuator_step_fraction · the shortest actuator time constant to resolve) and
     /// ds = min(max_ds, terrain_step_fraction · the terrain's feature length) (the feature
     /// length is ignored in flat mode).
     pub fn step_count<T: Terrain + ?Sized, C: Controls>(
@@ -376,7 +378,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             max_ds = max_ds.min(self.options.terrain_step_fraction * length);
         }
         let mut max_dt = self.options.max_dt_s;
-        if let Some(tau) = self.actuation.time_constant()
+        if let Some(tau) = self.actuation.time_constant_to_resolve()
             && tau.is_finite()
             && tau > 0.0
         {

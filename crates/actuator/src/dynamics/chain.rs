@@ -42,6 +42,17 @@ impl<A: Actuator, B: Actuator> Actuator for Chain<A, B> {
     fn time_constant(&self) -> Option<f64> {
         shorter(self.first.time_constant(), self.second.time_constant())
     }
+    fn time_constant_to_resolve(&self) -> Option<f64> {
+        let second = if self.first.preserves_smoothness() {
+            self.second.time_constant_to_resolve()
+        } else {
+            self.second.time_constant()
+        };
+        shorter(self.first.time_constant_to_resolve(), second)
+    }
+    fn preserves_smoothness(&self) -> bool {
+        self.first.preserves_smoothness() && self.second.preserves_smoothness()
+    }
     fn is_memoryless(&self) -> bool {
         self.first.is_memoryless() && self.second.is_memoryless()
     }

@@ -406,4 +406,9 @@ impl Actuator for Delay {
     fn is_identity(&self) -> bool {
         self.delay_s == 0.0
     }
+    fn preserves_smoothness(&self) -> bool {
+        // The output kinks where the delayed command starts (t = delay) and is interpolated
+        // linearly between the samples.
+        self.is_identity()
+    }
 }

@@ -62,6 +62,23 @@ pub trait Actuator: Clone + Send + Sync + std::fmt::Debug {
         None
     }
 
+    /// The time constant (s) the forward simulator's steps must resolve, if any: that of a
+    /// discretisation whose error grows with dt/τ for the forward model's smooth commands (a
+    /// lag with zero or linear hold, or any lag behind a stage whose output kinks: a delay or
+    /// a rate limit). A lag whose hold is exact for cubics needs none. By default,
+    /// [`Actuator::time_constant`].
+    fn time_constant_to_resolve(&self) -> Option<f64> {
+        self.time_constant()
+    }
+
+    /// True when the output is a smooth function of a smooth command sequence, as far as a
+    /// later lag's hold is concerned: false for stages whose output kinks (a delay, whose
+    /// output starts moving at t = delay and is interpolated between samples; a rate limit).
+    /// A saturation counts as smooth: it kinks only where it binds. True by default.
+    fn preserves_smoothness(&self) -> bool {
+        true
+    }
+
     /// True when the output is a fixed function of the current command (no state that carries
     /// over a step: identity, saturation). The forward model's integrators keep their full order
     /// with memoryless actuators. By default, [`Actuator::is_identity`].

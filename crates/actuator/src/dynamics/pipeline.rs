@@ -103,6 +103,21 @@ impl Actuator for Stage {
             Self::Saturation(a) => a.is_identity(),
         }
     }
+    fn time_constant_to_resolve(&self) -> Option<f64> {
+        match self {
+            Self::Lag(a) => a.time_constant_to_resolve(),
+            _ => None,
+        }
+    }
+    fn preserves_smoothness(&self) -> bool {
+        match self {
+            Self::Ideal(a) => a.preserves_smoothness(),
+            Self::Lag(a) => a.preserves_smoothness(),
+            Self::Delay(a) => a.preserves_smoothness(),
+            Self::RateLimit(a) => a.preserves_smoothness(),
+            Self::Saturation(a) => a.preserves_smoothness(),
+        }
+    }
     fn time_constant(&self) -> Option<f64> {
         match self {
             Self::Lag(a) => a.time_constant(),
@@ -252,6 +267,24 @@ impl Actuator for Dynamics {
     }
     fn is_identity(&self) -> bool {
         self.stages.iter().all(Actuator::is_identity)
+    }
+    fn time_constant_to_resolve(&self) -> Option<f64> {
+        // A lag behind a stage whose output kinks needs its τ resolved whatever its hold.
+        let mut smooth = true;
+        let mut tau = None;
+        for s in &self.stages {
+            let own = if smooth {
+                s.time_constant_to_resolve()
+            } else {
+                s.time_constant()
+            };
+            tau = shorter(tau, own);
+            smooth &= s.preserves_smoothness();
+        }
+        tau
+    }
+    fn preserves_smoothness(&self) -> bool {
+        self.stages.iter().all(Actuator::preserves_smoothness)
     }
     fn time_constant(&self) -> Option<f64> {
         self.stages

@@ -189,4 +189,7 @@ impl Actuator for RateLimit {
     fn is_identity(&self) -> bool {
         self.max_rate == f64::INFINITY && self.max_accel == f64::INFINITY
     }
+    fn preserves_smoothness(&self) -> bool {
+        self.is_identity()
+    }
 }

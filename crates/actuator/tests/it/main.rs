@@ -3,6 +3,7 @@
 
 mod dynamics;
 mod kinematics;
+mod lag;
 mod model;
 mod reference;
 mod slip;

@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use roughtraj_actuator::{
-    Actuation, ActuationModel, ActuatorError, Attitude, BodyVelocity, Dynamics, Rocky7Actuation,
-    Saturation, Slip, SlipSpec, Stage, WheelLayout,
+    Actuation, ActuationModel, ActuatorError, Attitude, BodyVelocity, Dynamics, Hold,
+    Rocky7Actuation, Saturation, Slip, SlipSpec, Stage, WheelLayout,
 };
 
 const L: f64 = 0.40875;
@@ -87,7 +87,11 @@ fn linear_hold_step_response(t: f64, dt: f64, tau: f64) -> f64 {
 
 #[test]
 fn steering_angle_lags_toward_the_ackermann_angle() {
-    let settings = Rocky7Actuation::default();
+    // (A jump in the command: the linear hold's response is the closed form below.)
+    let settings = Rocky7Actuation {
+        lag_hold: Hold::Linear,
+        ..Default::default()
+    };
     let mut model = Actuation::rocky7(&settings).unwrap();
     model.reset(BodyVelocity::new(0.5, 0.0)).unwrap();
     let radius = 1.0;
@@ -111,6 +115,7 @@ fn drive_lag_shapes_the_achieved_speed() {
     // the command's jump (ramped over the first step by the linear hold).
     let settings = Rocky7Actuation {
         drive_tau_s: 0.15,
+        lag_hold: Hold::Linear,
         ..Default::default()
     };
     let mut model = Actuation::rocky7(&settings).unwrap();

@@ -5,7 +5,7 @@
 
 use proptest::prelude::*;
 use roughtraj_actuator::{
-    Actuation, ActuationModel, Attitude, BodyVelocity, Rocky7Actuation, SlipModel, SlipSpec,
+    Actuation, ActuationModel, Attitude, BodyVelocity, Hold, Rocky7Actuation, SlipModel, SlipSpec,
     WheelLayout, clip_slip,
 };
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -16,6 +16,10 @@ struct RefActuator {
     delay_s: Option<f64>,
     limit_rad: Option<f64>,
     tau_s: Option<f64>,
+    /// The lag's input hold.
+    hold: Hold,
+    /// The lag's inputs since the reset: (time (s), input); (0, reset value) first.
+    lag_inputs: Vec<(f64, f64)>,
     /// Delay history: (end time of the step (s), command held over it); (0, reset value) first.
     history: Vec<(f64, f64)>,
     time_s: f64,
@@ -26,11 +30,13 @@ struct RefActuator {
 }
 
 impl RefActuator {
-    fn new(delay_s: Option<f64>, limit_rad: Option<f64>, tau_s: Option<f64>) -> Self {
+    fn new(delay_s: Option<f64>, limit_rad: Option<f64>, tau_s: Option<f64>, hold: Hold) -> Self {
         Self {
             delay_s,
             limit_rad,
             tau_s,
+            hold,
+            lag_inputs: Vec::new(),
             history: Vec::new(),
             time_s: 0.0,
             lag: 0.0,
@@ -48,6 +54,7 @@ impl RefActuator {
         self.time_s = 0.0;
         self.lag = self.clamp(value);
         self.lag_input = self.lag;
+        self.lag_inputs = vec![(0.0, self.lag)];
         self.output = self.lag;
     }
 
@@ -79,6 +86,7 @@ impl RefActuator {
         // step; the exact solution of y' = (u(s) − y)/τ for that ramp is
         // y(h) = u − (u − u0) τ/h + e^(−h/τ) (y0 − u0 + (u − u0) τ/h).
         self.lag = match self.tau_s {
+            Some(tau) if self.hold != Hold::Linear => self.polynomial_hold_lag(tau, dt, u),
             Some(tau) => {
                 let (u0, slope) = (self.lag_input, (u - self.lag_input) * tau / dt);
                 u - slope + (-dt / tau).exp() * (self.lag - u0 + slope)
@@ -86,9 +94,83 @@ impl RefActuator {
             None => u,
         };
         self.lag_input = u;
+        self.lag_inputs.push((self.time_s, u));
         self.output = self.lag;
         self.output
     }
+
+    /// The lag's step for the zero, quadratic and cubic holds, by quadrature of the variation
+    /// of constants formula y(h) = e^(−h/τ)·y₀ + ∫₀ʰ e^(−(h−s)/τ)·p(s) ds/τ, with p the
+    /// polynomial through the last commands (Newton's divided differences in absolute time,
+    /// evaluated in Newton form) and 8-point Gauss–Legendre on panels of at most τ/2.
+    fn polynomial_hold_lag(&self, tau: f64, dt: f64, u: f64) -> f64 {
+        let t0 = self.time_s - dt;
+        let previous = match self.hold {
+            Hold::Zero => 0,
+            Hold::Linear => 1,
+            Hold::Quadratic => 2,
+            Hold::Cubic => 3,
+        }
+        .min(self.lag_inputs.len());
+        let mut points: Vec<(f64, f64)> = self.lag_inputs[self.lag_inputs.len() - previous..]
+            .iter()
+            .map(|&(t, v)| (t - t0, v))
+            .collect();
+        points.push((dt, u));
+        let n = points.len();
+        let mut dd: Vec<f64> = points.iter().map(|p| p.1).collect();
+        for level in 1..n {
+            for i in (level..n).rev() {
+                dd[i] = (dd[i] - dd[i - 1]) / (points[i].0 - points[i - level].0);
+            }
+        }
+        let p = |s: f64| {
+            let mut v = dd[n - 1];
+            for i in (0..n - 1).rev() {
+                v = dd[i] + (s - points[i].0) * v;
+            }
+            v
+        };
+        let (nodes, weights) = gauss_legendre_8();
+        let panels = (2.0 * dt / tau).ceil().max(1.0);
+        let width = dt / panels;
+        let mut integral = 0.0;
+        for j in 0..panels as usize {
+            let mid = (j as f64 + 0.5) * width;
+            for (x, w) in nodes.iter().zip(&weights) {
+                let s = mid + 0.5 * width * x;
+                integral += 0.5 * width * w * (-(dt - s) / tau).exp() * p(s) / tau;
+            }
+        }
+        (-dt / tau).exp() * self.lag + integral
+    }
+}
+
+/// The 8-point Gauss–Legendre rule on [−1, 1] (Newton's iteration on P₈).
+fn gauss_legendre_8() -> ([f64; 8], [f64; 8]) {
+    const N: usize = 8;
+    let (mut nodes, mut weights) = ([0.0; N], [0.0; N]);
+    for i in 0..N {
+        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (N as f64 + 0.5)).cos();
+        let mut derivative = 0.0;
+        for _ in 0..100 {
+            // P_N(x) and P_N'(x) by the three-term recurrence.
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=N {
+                let k = k as f64;
+                (p0, p1) = (p1, ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k);
+            }
+            derivative = N as f64 * (x * p1 - p0) / (x * x - 1.0);
+            let dx = p1 / derivative;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        nodes[i] = x;
+        weights[i] = 2.0 / ((1.0 - x * x) * derivative * derivative);
+    }
+    (nodes, weights)
 }
 
 /// The whole model, evaluated the slow, obvious way.
@@ -125,14 +207,14 @@ impl Reference {
         let drives = layout
             .wheels()
             .iter()
-            .map(|_| RefActuator::new(nz(s.delay_s), None, nz(s.drive_tau_s)))
+            .map(|_| RefActuator::new(nz(s.delay_s), None, nz(s.drive_tau_s), s.lag_hold))
             .collect();
         let steers = layout
             .wheels()
             .iter()
             .map(|w| {
                 w.steered
-                    .then(|| RefActuator::new(nz(s.delay_s), limit, nz(s.steer_tau_s)))
+                    .then(|| RefActuator::new(nz(s.delay_s), limit, nz(s.steer_tau_s), s.lag_hold))
             })
             .collect();
         let identity = s.delay_s == 0.0
@@ -263,6 +345,20 @@ fn settings(variant: u8) -> Rocky7Actuation {
             slip: SlipSpec::Constant { fraction: 0.2 },
             ..Default::default()
         },
+        // The linear and zero holds, with a delay.
+        6 => Rocky7Actuation {
+            delay_s: 0.05,
+            lag_hold: Hold::Linear,
+            ..Default::default()
+        },
+        7 => Rocky7Actuation {
+            lag_hold: Hold::Zero,
+            ..Default::default()
+        },
+        8 => Rocky7Actuation {
+            lag_hold: Hold::Quadratic,
+            ..Default::default()
+        },
         // Ideal actuators, slope slip only.
         _ => Rocky7Actuation {
             slip: slope,
@@ -361,7 +457,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
     #[test]
     fn fast_step_matches_the_reference_evaluation(
-        variant in 0..6u8, v0 in -1.0..1.0f64, w0 in -1.5..1.5f64, steps in steps_strategy(),
+        variant in 0..9u8, v0 in -1.0..1.0f64, w0 in -1.5..1.5f64, steps in steps_strategy(),
     ) {
         compare(variant, v0, w0, &steps);
     }
@@ -373,7 +469,7 @@ fn bench_command_sequences_match_the_reference() {
     let steps: Vec<_> = (1..400_u32)
         .map(|k| (0.5, 0.5 * f64::from(k % 64) / 64.0, 0, 0))
         .collect();
-    for variant in 0..6 {
+    for variant in 0..9 {
         compare(variant, 0.5, 0.0, &steps);
     }
 }
@@ -392,7 +488,7 @@ fn stopping_reversing_and_zero_crossings_match_the_reference() {
         (0.3, 0.0, 1, 1),
         (0.0, 0.0, 1, 1),
     ];
-    for variant in 0..6 {
+    for variant in 0..9 {
         compare(variant, 0.0, 0.0, &steps);
         compare(variant, -0.3, 0.2, &steps);
     }

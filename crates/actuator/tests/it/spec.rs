@@ -88,7 +88,7 @@ fn rocky7_settings_expand_to_the_documented_pipelines() {
                 delay.clone(),
                 StageSpec::Lag {
                     tau_s: 0.1,
-                    hold: roughtraj_actuator::Hold::Linear,
+                    hold: roughtraj_actuator::Hold::Cubic,
                 }
             ]
         }
@@ -105,7 +105,7 @@ fn rocky7_settings_expand_to_the_documented_pipelines() {
                 },
                 StageSpec::Lag {
                     tau_s: 0.2,
-                    hold: roughtraj_actuator::Hold::Linear,
+                    hold: roughtraj_actuator::Hold::Cubic,
                 },
             ]
         }

@@ -127,7 +127,7 @@ fn ideal_and_lags_propagate_exact_derivatives() {
         "ideal",
         &model(Dynamics::ideal(), Dynamics::ideal(), Slip::None),
     );
-    for hold in [Hold::Zero, Hold::Linear] {
+    for hold in [Hold::Zero, Hold::Linear, Hold::Quadratic, Hold::Cubic] {
         check(
             &format!("lags ({hold:?} hold)"),
             &model(
@@ -143,14 +143,16 @@ fn ideal_and_lags_propagate_exact_derivatives() {
 fn delays_propagate_exact_derivatives_between_samples() {
     // A delay that is not a whole number of steps (interpolated between samples), before a lag.
     let delay = || Stage::Delay(Delay::new(0.13, 0.01).unwrap());
-    check(
-        "delay + lag",
-        &model(
-            Dynamics::new(vec![delay(), lag(0.1, Hold::Linear)]),
-            Dynamics::new(vec![delay(), lag(0.2, Hold::Linear)]),
-            Slip::None,
-        ),
-    );
+    for hold in [Hold::Linear, Hold::Cubic] {
+        check(
+            &format!("delay + lag ({hold:?} hold)"),
+            &model(
+                Dynamics::new(vec![delay(), lag(0.1, hold)]),
+                Dynamics::new(vec![delay(), lag(0.2, hold)]),
+                Slip::None,
+            ),
+        );
+    }
 }
 
 #[test]
@@ -234,4 +236,64 @@ fn a_stage_alone_matches_central_differences_at_its_output() {
     }
     let fd = (run(stage, 1e-6) - run(stage, -1e-6)) / 2e-6;
     assert!((y_dot[0] - fd).abs() < 1e-6, "{} vs {fd}", y_dot[0]);
+}
+
+#[test]
+fn polynomial_holds_propagate_exact_derivatives_through_uneven_steps() {
+    // Step lengths that vary and scale unevenly with p, so the older commands' normalised
+    // times move (the hold's node-motion terms), at h/τ from ~0.1 to ~5.
+    let dt = |k: usize, p: f64| {
+        let k = k as f64;
+        0.03 * (1.0 + 0.5 * (1.7 * k).sin())
+            * (1.0 + p * (0.3 + 0.2 * (0.9 * k).cos()))
+            * if (k as usize) % 7 == 6 { 15.0 } else { 1.0 }
+    };
+    let command = |t: f64, p: f64| (2.0 * t).sin() * (1.0 + p) + p * t * t;
+    for hold in [Hold::Zero, Hold::Linear, Hold::Quadratic, Hold::Cubic] {
+        let lag = FirstOrderLag::new(0.1).unwrap().with_hold(hold);
+        let run = |p: f64| {
+            let mut s = lag;
+            s.reset(0.2);
+            let (mut t, mut y) = (0.0, 0.0);
+            for k in 0..30 {
+                let h = dt(k, p);
+                t += h;
+                y = s.step(h, command(t, p)).unwrap();
+            }
+            y
+        };
+        let mut s = lag;
+        s.reset(0.2);
+        let len = s.tangent_len().unwrap();
+        let mut state = vec![0.0; len];
+        let mut y_dot = [0.0];
+        let (mut t, mut t_dot, mut y) = (0.0, 0.0, 0.0);
+        let e = 1e-7;
+        for k in 0..30 {
+            let h = dt(k, 0.0);
+            let h_dot = (dt(k, e) - dt(k, -e)) / (2.0 * e);
+            t += h;
+            t_dot += h_dot;
+            // dc/dp = ∂c/∂p + ∂c/∂t·ṫ
+            let c_dot = (command(t, e) - command(t, -e)) / (2.0 * e)
+                + (command(t + e, 0.0) - command(t - e, 0.0)) / (2.0 * e) * t_dot;
+            y = s
+                .step_tangent(
+                    h,
+                    command(t, 0.0),
+                    &[h_dot],
+                    &[c_dot],
+                    &mut state,
+                    &mut y_dot,
+                )
+                .unwrap();
+        }
+        assert_eq!(y, run(0.0), "{hold:?}: step_tangent changed the primal");
+        let fd = (run(1e-6) - run(-1e-6)) / 2e-6;
+        assert!(
+            (y_dot[0] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+            "{hold:?}: tangent {} vs central difference {fd}",
+            y_dot[0]
+        );
+    }
 }
