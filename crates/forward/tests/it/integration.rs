@@ -1,7 +1,7 @@
 //! The default forward model against closed forms and independent integrations, and the
 //! convergence order of every integrator (docs/models.md, the integrator study).
 
-use roughtraj_actuator::{Actuation, BodyVelocity, Rocky7Actuation, SlipSpec};
+use roughtraj_actuator::{Actuation, BodyVelocity, Hold, Rocky7Actuation, SlipSpec};
 use roughtraj_forward::{
     Integrator, PolynomialControls, SimOptions, Simulator, StartState, VehicleState, wrap_angle,
 };
@@ -221,12 +221,27 @@ fn integrators_converge_at_their_orders_on_rough_terrain() {
     })
     .unwrap();
     let lag = Actuation::rocky7(&Rocky7Actuation::default()).unwrap();
+    let linear_lag = Actuation::rocky7(&Rocky7Actuation {
+        lag_hold: Hold::Linear,
+        ..Rocky7Actuation::default()
+    })
+    .unwrap();
     for (name, actuation, integrator, coarse, order) in [
         ("euler", &ideal, Integrator::Euler, 120, 1.0),
         ("midpoint", &ideal, Integrator::Midpoint, 60, 2.0),
         ("rk4", &ideal, Integrator::Rk4, 15, 4.0),
         ("rk4 + slip", &slip, Integrator::Rk4, 15, 4.0),
-        ("rk4 + lag", &lag, Integrator::Rk4, 60, 2.0),
+        // The lag's default cubic hold is fourth order once it has seen four commands; its
+        // first two steps (after the reset, with two and three) leave a third-order error in
+        // the lag's state that the position integrates over τ. The linear hold is second order.
+        ("rk4 + lag", &lag, Integrator::Rk4, 120, 3.0),
+        (
+            "rk4 + lag (linear hold)",
+            &linear_lag,
+            Integrator::Rk4,
+            60,
+            2.0,
+        ),
     ] {
         let p = observed_order(actuation, integrator, coarse);
         assert!(
@@ -262,10 +277,27 @@ fn default_step_rule_resolves_grid_cells_and_actuator_time_constants() {
     // A wave of wave number 10 rad/m: ℓ = 0.1 m, steps ≤ 5 cm → 120.
     let wave = Wave::new(0.01, 10.0, 0.0, 0.0, 0.0).unwrap();
     assert_eq!(ideal.step_count(&wave, &c).unwrap(), 120);
-    // Lags of 0.1 s (drive) and 0.2 s (steering): steps ≤ 0.4 × 0.1 s = 40 ms → 150.
-    let lag = sim(
-        Actuation::rocky7(&Rocky7Actuation::default()).unwrap(),
-        SimOptions::default(),
+    // Lags of 0.1 s (drive) and 0.2 s (steering) with the default cubic hold: no bound from
+    // τ, the ideal actuators' 30 steps.
+    let lag = |settings: Rocky7Actuation| {
+        sim(Actuation::rocky7(&settings).unwrap(), SimOptions::default())
+            .step_count(&Plane::FLAT, &c)
+            .unwrap()
+    };
+    assert_eq!(lag(Rocky7Actuation::default()), 30);
+    // With the linear hold, or behind a delay: steps ≤ 0.4 × 0.1 s = 40 ms → 150.
+    assert_eq!(
+        lag(Rocky7Actuation {
+            lag_hold: Hold::Linear,
+            ..Rocky7Actuation::default()
+        }),
+        150
     );
-    assert_eq!(lag.step_count(&Plane::FLAT, &c).unwrap(), 150);
+    assert_eq!(
+        lag(Rocky7Actuation {
+            delay_s: 0.05,
+            ..Rocky7Actuation::default()
+        }),
+        150
+    );
 }

@@ -160,9 +160,14 @@ fn variants() -> Vec<(&'static str, Actuation)> {
         },
         ..Rocky7Actuation::default()
     };
+    let linear_lag = Rocky7Actuation {
+        lag_hold: roughtraj_actuator::Hold::Linear,
+        ..Rocky7Actuation::default()
+    };
     vec![
         ("ideal", Actuation::rocky7_ideal()),
-        ("lag", Actuation::rocky7(&lag).unwrap()),
+        ("lag (cubic hold)", Actuation::rocky7(&lag).unwrap()),
+        ("lag (linear hold)", Actuation::rocky7(&linear_lag).unwrap()),
         ("slip", Actuation::rocky7(&slip).unwrap()),
         (
             "lag + delay + slip",

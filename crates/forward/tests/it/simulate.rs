@@ -224,8 +224,10 @@ fn straight_drive_up_a_constant_slope() {
 #[test]
 fn actuator_lag_delays_the_response_like_a_first_order_lag() {
     let tau = 0.2;
+    // (A jump in the command: the linear hold's response has the closed form below.)
     let settings = Rocky7Actuation {
         drive_tau_s: tau,
+        lag_hold: roughtraj_actuator::Hold::Linear,
         ..Rocky7Actuation::default()
     };
     let options = SimOptions {
