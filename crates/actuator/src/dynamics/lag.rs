@@ -117,18 +117,34 @@ fn lagrange(nodes: &[f64; NODES], m: usize) -> [[f64; NODES]; NODES] {
     l
 }
 
+/// Relative difference within which two step lengths count as the same for [`Weights`]: the
+/// forward model's equal steps t_(k+1) − t_k differ from t_f/n by rounding (up to ~k ulps), and
+/// weights for a step 1e-12 longer change the output by ~1e-12·dt·|u'|, far below anything
+/// the model resolves.
+const SAME_STEP: f64 = 1e-12;
+
+#[inline]
+fn same_step(a: f64, b: f64) -> bool {
+    (a - b).abs() <= SAME_STEP * b
+}
+
 /// The step weights of one (step length, previous step lengths, node count): what a step
 /// needs, recomputed only when one of them changes (the forward model's steps repeat).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Weights {
-    /// The key: step length and the previous two (bits), and the node count.
-    dt_bits: u64,
-    lengths_bits: [u64; HISTORY - 1],
+    /// The key: step length and the previous two, the node count, and whether the interval
+    /// is the whole time since the reset (see [`FirstOrderLag`]'s start-up).
+    dt_s: f64,
+    lengths: [f64; HISTORY - 1],
     nodes: usize,
+    restart: bool,
+    /// The interval's length (s): the step's, or the time since the reset.
+    length: f64,
     /// Node times σ (1: this step's command, 0: the previous one, then −h₁/h, −(h₁ + h₂)/h).
     sigma: [f64; NODES],
-    /// The weights cᵢ = Σₖ Lᵢₖ·wₖ (L: [`lagrange`] of `sigma`).
+    /// The weights cᵢ = Σₖ Lᵢₖ·wₖ, L the [`lagrange`] coefficients of `sigma`.
     c: [f64; NODES],
+    lagrange: [[f64; NODES]; NODES],
     /// e^(−x), the moments wₖ and their x-derivatives.
     decay: f64,
     w: [f64; NODES],
@@ -137,18 +153,47 @@ struct Weights {
 
 impl Weights {
     const EMPTY: Self = Self {
-        dt_bits: u64::MAX,
-        lengths_bits: [0; HISTORY - 1],
+        dt_s: f64::NAN,
+        lengths: [f64::NAN; HISTORY - 1],
         nodes: 0,
+        restart: false,
+        length: f64::NAN,
         sigma: [0.0; NODES],
         c: [0.0; NODES],
+        lagrange: [[0.0; NODES]; NODES],
         decay: 1.0,
         w: [0.0; NODES],
         w_dx: [0.0; NODES],
     };
 
-    fn new(tau_s: f64, dt_s: f64, lengths: &[f64; HISTORY - 1], nodes: usize) -> Self {
-        let x = dt_s / tau_s;
+    fn new(
+        tau_s: f64,
+        dt_s: f64,
+        lengths: &[f64; HISTORY - 1],
+        nodes: usize,
+        restart: bool,
+    ) -> Self {
+        // The interval and its node times σ ∈ (time − start)/length: this step's command at
+        // 1 and the previous at 0, then the older ones at −h₁/h, −(h₁ + h₂)/h; or, for the
+        // restart, the reset value at 0 and the commands since at their times, oldest first.
+        let mut sigma = [1.0, 0.0, 0.0, 0.0];
+        let length = if restart {
+            let mut t = 0.0;
+            for j in 2..nodes {
+                t += lengths[nodes - 1 - j];
+                sigma[j] = t;
+            }
+            let length = t + dt_s;
+            for s in &mut sigma[2..nodes] {
+                *s /= length;
+            }
+            length
+        } else {
+            sigma[2] = -lengths[0] / dt_s;
+            sigma[3] = sigma[2] - lengths[1] / dt_s;
+            dt_s
+        };
+        let x = length / tau_s;
         let all = moments(x);
         let mut w = [0.0; NODES];
         let mut w_dx = [0.0; NODES];
@@ -156,22 +201,20 @@ impl Weights {
             w[k] = all[k];
             w_dx[k] = all[k] / x - all[k] + all[k + 1];
         }
-        // The zero hold's only node is this step's command; the others add the previous
-        // commands at their (normalised) times.
-        let mut sigma = [1.0, 0.0, 0.0, 0.0];
-        sigma[2] = -lengths[0] / dt_s;
-        sigma[3] = sigma[2] - lengths[1] / dt_s;
         let lagrange = lagrange(&sigma, nodes);
         let mut c = [0.0; NODES];
         for (ci, li) in c.iter_mut().zip(&lagrange).take(nodes) {
             *ci = li.iter().zip(&w).map(|(l, w)| l * w).sum();
         }
         Self {
-            dt_bits: dt_s.to_bits(),
-            lengths_bits: lengths.map(f64::to_bits),
+            dt_s,
+            lengths: *lengths,
             nodes,
+            restart,
+            length,
             sigma,
             c,
+            lagrange,
             decay: 1.0 - w[0],
             w,
             w_dx,
@@ -179,11 +222,18 @@ impl Weights {
     }
 
     #[inline]
-    fn matches(&self, dt_s: f64, lengths: &[f64; HISTORY - 1], nodes: usize) -> bool {
-        self.dt_bits == dt_s.to_bits()
-            && self.nodes == nodes
-            && (nodes <= 2 || self.lengths_bits[0] == lengths[0].to_bits())
-            && (nodes <= 3 || self.lengths_bits[1] == lengths[1].to_bits())
+    fn matches(
+        &self,
+        dt_s: f64,
+        lengths: &[f64; HISTORY - 1],
+        nodes: usize,
+        restart: bool,
+    ) -> bool {
+        self.nodes == nodes
+            && self.restart == restart
+            && same_step(dt_s, self.dt_s)
+            && (nodes <= 2 || same_step(lengths[0], self.lengths[0]))
+            && (nodes <= 3 || same_step(lengths[1], self.lengths[1]))
     }
 
     /// One step from `y` with node values `u` (this step's command first). The commands are
@@ -210,8 +260,12 @@ impl Weights {
 /// Quadratic and cubic holds: the polynomial through the last three or four commands (see the
 /// module's docs for the weights). After a reset only the reset value is known before the
 /// first command, so the first steps use the lower degrees the history allows (linear, then
-/// quadratic). Every hold is stable for any dt and keeps a constant command's steady state
-/// exactly.
+/// quadratic); the step that first has the hold's full history then *restarts* from the
+/// reset: its output is the lag's exact response since the reset to the polynomial through
+/// every command since (the reset value included), so the start-up's lower-degree steps leave
+/// no error in the state (only in the two outputs they returned) and a smooth command is
+/// followed at the hold's full order from the start. Every hold is stable for any dt and keeps
+/// a constant command's steady state exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FirstOrderLag {
     tau_s: f64,
@@ -221,10 +275,15 @@ pub struct FirstOrderLag {
     /// lengths of the steps between them (`lengths[0]` ended at `inputs[0]`).
     inputs: [f64; HISTORY],
     lengths: [f64; HISTORY - 1],
-    /// How many of `inputs` are known since the reset (1..=HISTORY).
+    /// How many commands are known since the reset, the reset value included (1..=NODES).
     known: usize,
-    /// The last step's weights (steps usually repeat the same dt).
-    weights: Weights,
+    /// The reset value (the output and the command at the reset).
+    start: f64,
+    /// The last weights for each node count (`weights[nodes − 1]`): steps usually repeat the
+    /// same dt, and every simulation starts with the same one, two and three commands known.
+    /// And the restart's (see the type's docs).
+    weights: [Weights; NODES],
+    restart_weights: Weights,
 }
 
 impl FirstOrderLag {
@@ -247,7 +306,9 @@ impl FirstOrderLag {
             inputs: [0.0; HISTORY],
             lengths: [0.0; HISTORY - 1],
             known: 1,
-            weights: Weights::EMPTY,
+            start: 0.0,
+            weights: [Weights::EMPTY; NODES],
+            restart_weights: Weights::EMPTY,
         })
     }
 
@@ -279,25 +340,49 @@ impl FirstOrderLag {
         }
     }
 
-    /// Make `self.weights` this step's.
+    /// Whether this step restarts from the reset: the first with the hold's full history.
     #[inline]
-    fn update_weights(&mut self, dt_s: f64) {
+    fn restarts(&self) -> bool {
+        let degree = self.hold.degree();
+        degree >= 2 && self.known == degree
+    }
+
+    /// This step's weights (from the cache when the step repeats), its initial value (the
+    /// output, or the reset value for a restart) and its node values.
+    #[inline]
+    fn step_setup(&mut self, dt_s: f64, command: f64) -> (&Weights, f64, [f64; NODES]) {
         let nodes = self.node_count();
-        if !self.weights.matches(dt_s, &self.lengths, nodes) {
-            self.update_weights_cold(dt_s, nodes);
+        if self.restarts() {
+            if !self
+                .restart_weights
+                .matches(dt_s, &self.lengths, nodes, true)
+            {
+                self.update_weights_cold(dt_s, nodes, true);
+            }
+            // The command, the reset value, then the commands since, oldest first.
+            let mut u = [command, 0.0, 0.0, 0.0];
+            for (j, v) in u.iter_mut().enumerate().take(nodes).skip(1) {
+                *v = self.inputs[nodes - 1 - j];
+            }
+            return (&self.restart_weights, self.start, u);
         }
+        let slot = nodes - 1;
+        if !self.weights[slot].matches(dt_s, &self.lengths, nodes, false) {
+            self.update_weights_cold(dt_s, nodes, false);
+        }
+        let u = [command, self.inputs[0], self.inputs[1], self.inputs[2]];
+        (&self.weights[slot], self.output, u)
     }
 
     #[cold]
     #[inline(never)]
-    fn update_weights_cold(&mut self, dt_s: f64, nodes: usize) {
-        self.weights = Weights::new(self.tau_s, dt_s, &self.lengths, nodes);
-    }
-
-    /// The node values of a step with `command`: the command, then the previous ones.
-    #[inline]
-    fn nodes(&self, command: f64) -> [f64; NODES] {
-        [command, self.inputs[0], self.inputs[1], self.inputs[2]]
+    fn update_weights_cold(&mut self, dt_s: f64, nodes: usize, restart: bool) {
+        let w = Weights::new(self.tau_s, dt_s, &self.lengths, nodes, restart);
+        if restart {
+            self.restart_weights = w;
+        } else {
+            self.weights[nodes - 1] = w;
+        }
     }
 
     /// Record `command` and the step's length as the newest history.
@@ -305,14 +390,14 @@ impl FirstOrderLag {
     fn remember(&mut self, dt_s: f64, command: f64) {
         self.inputs = [command, self.inputs[0], self.inputs[1]];
         self.lengths = [dt_s, self.lengths[0]];
-        self.known = (self.known + 1).min(HISTORY);
+        self.known = (self.known + 1).min(NODES);
     }
 
     /// One exact step for validated inputs (cannot fail).
     #[inline]
     pub(super) fn advance(&mut self, dt_s: f64, command: f64) -> f64 {
-        self.update_weights(dt_s);
-        self.output = self.weights.apply(self.output, &self.nodes(command));
+        let (weights, y, u) = self.step_setup(dt_s, command);
+        self.output = weights.apply(y, &u);
         self.remember(dt_s, command);
         self.output
     }
@@ -333,42 +418,66 @@ impl Actuator for FirstOrderLag {
     ) -> Result<f64, ActuatorError> {
         // y = e^(−x)·y₀ + Σₖ aₖ·wₖ(x), a the interpolant's coefficients. Its derivative: the
         // same step applied to the derivatives of y₀ and of the node values, where a node whose
-        // time moves (the older ones, at σ = −h₁/h, … when the step lengths change unevenly)
-        // adds −p'(σᵢ)·σ̇ᵢ to its value (moving a node along a fixed polynomial), plus
+        // time σ moves (the older ones, at σ = −h₁/h, … when the step lengths change unevenly,
+        // or the restart's, at their share of the time since the reset) adds −p'(σᵢ)·σ̇ᵢ to its
+        // value (moving a node along a fixed polynomial), plus
         // ẋ·∂y/∂x = ẋ·(e^(−x)·(a₀ − y₀) + Σ_{k≥1} aₖ·w'ₖ).
-        let y0 = self.output;
-        let u = self.nodes(command);
-        self.update_weights(dt_s);
-        let weights = &self.weights;
+        let tau_s = self.tau_s;
+        let restart = self.restarts();
+        let (weights, y0, u) = self.step_setup(dt_s, command);
         let n = weights.nodes;
         let mut a = [0.0; NODES];
-        for (i, li) in lagrange(&weights.sigma, n).iter().enumerate().take(n) {
+        for (i, li) in weights.lagrange.iter().enumerate().take(n) {
             for (ak, l) in a.iter_mut().zip(li) {
                 *ak += l * u[i];
             }
         }
         let slope = |s: f64| a[1] + s * (2.0 * a[2] + s * 3.0 * a[3]);
-        let (slope2, slope3) = (slope(weights.sigma[2]), slope(weights.sigma[3]));
+        let slopes = weights.sigma.map(slope);
         let dy_dx =
             weights.decay * (a[0] - y0) + (1..NODES).map(|k| a[k] * weights.w_dx[k]).sum::<f64>();
-        let r1 = -weights.sigma[2];
-        let r2 = weights.sigma[2] - weights.sigma[3];
+        let length = weights.length;
         for (d, (o, s)) in out_dot
             .iter_mut()
             .zip(state.chunks_exact_mut(Self::TANGENT_LEN))
             .enumerate()
         {
             let (hd, cd) = (dt_dot[d], command_dot[d]);
-            // ṙᵢ = (ḣᵢ − rᵢ·ḣ)/h; σ₂ = −r₁, σ₃ = −r₁ − r₂.
-            let r1_dot = (s[4] - r1 * hd) / dt_s;
-            let r2_dot = (s[5] - r2 * hd) / dt_s;
-            let v = [
-                cd,
-                s[1],
-                s[2] + slope2 * r1_dot,
-                s[3] + slope3 * (r1_dot + r2_dot),
-            ];
-            let next = weights.apply(s[0], &v) + dy_dx * hd / self.tau_s;
+            // Node values' derivatives (before the motion term), node times' σ̇, the initial
+            // value's derivative and the interval's length's.
+            let (mut v, mut sigma_dot, y0_dot, length_dot) = if restart {
+                // σⱼ = Tⱼ/L, Tⱼ the time from the reset to node j, L = T_last + h; the reset
+                // value (node 1, and the initial value) does not move with the parameters.
+                let mut v = [cd, 0.0, 0.0, 0.0];
+                let mut sigma_dot = [0.0; NODES];
+                let mut t_dot = 0.0;
+                for j in 2..n {
+                    v[j] = s[n - j];
+                    t_dot += s[4 + n - 1 - j];
+                    sigma_dot[j] = t_dot;
+                }
+                let length_dot = t_dot + hd;
+                for j in 2..n {
+                    sigma_dot[j] = (sigma_dot[j] - weights.sigma[j] * length_dot) / length;
+                }
+                (v, sigma_dot, 0.0, length_dot)
+            } else {
+                // ṙᵢ = (ḣᵢ − rᵢ·ḣ)/h; σ₂ = −r₁, σ₃ = −r₁ − r₂.
+                let r1 = -weights.sigma[2];
+                let r2 = weights.sigma[2] - weights.sigma[3];
+                let r1_dot = (s[4] - r1 * hd) / dt_s;
+                let r2_dot = (s[5] - r2 * hd) / dt_s;
+                (
+                    [cd, s[1], s[2], s[3]],
+                    [0.0, 0.0, -r1_dot, -(r1_dot + r2_dot)],
+                    s[0],
+                    hd,
+                )
+            };
+            for ((vj, sd), p) in v.iter_mut().zip(&mut sigma_dot).zip(&slopes) {
+                *vj -= p * *sd;
+            }
+            let next = weights.apply(y0_dot, &v) + dy_dx * length_dot / tau_s;
             s[0] = next;
             s[3] = s[2];
             s[2] = s[1];
@@ -377,12 +486,13 @@ impl Actuator for FirstOrderLag {
             s[4] = hd;
             *o = next;
         }
-        self.output = self.weights.apply(y0, &u);
+        self.output = weights.apply(y0, &u);
         self.remember(dt_s, command);
         Ok(self.output)
     }
     fn reset(&mut self, value: f64) {
         self.output = value;
+        self.start = value;
         self.inputs = [value; HISTORY];
         self.lengths = [0.0; HISTORY - 1];
         self.known = 1;

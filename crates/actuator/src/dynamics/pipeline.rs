@@ -10,6 +10,9 @@ use crate::ActuatorError;
 /// One stage of a [`Dynamics`] pipeline: the built-in models as one type.
 // An explicit tag byte: the default layout hides the tag in the delay buffer's capacity, and
 // every step tests each stage's kind, which then costs a handful of instructions instead of one.
+// The lag variant is the largest (~1.3 kB: its cache of step weights per node count). Stages
+// live in a vector built once; boxing the lag would add a pointer chase to every step.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 #[repr(u8)]
 pub enum Stage {

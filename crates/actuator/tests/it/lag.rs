@@ -112,6 +112,47 @@ fn every_hold_follows_a_ramp_from_steady_state_exactly() {
     }
 }
 
+#[test]
+fn from_a_steady_state_each_hold_is_exact_once_it_has_its_full_history() {
+    // The reset state is steady at u(0); the step that first has degree + 1 commands restarts
+    // from the reset over all of them, so from there on the output is the closed form
+    // y(t) = y_p(t) + (u(0) − y_p(0))·e^(−t/τ), whatever the start-up steps returned.
+    let tau = 0.2;
+    let inputs = [
+        (Hold::Quadratic, Cubic([0.3, 0.7, -0.4, 0.0])),
+        (Hold::Cubic, Cubic([0.3, 0.7, -0.4, 0.2])),
+    ];
+    for (hold, input) in inputs {
+        for h_over_tau in [0.1, 0.3, 1.0, 3.0, 10.0] {
+            for uneven in [false, true] {
+                let mut lag = FirstOrderLag::new(tau).unwrap().with_hold(hold);
+                lag.reset(input.u(0.0));
+                let mut t = 0.0;
+                for k in 0..40 {
+                    let scale = if uneven {
+                        STEP_SCALES[k % STEP_SCALES.len()]
+                    } else {
+                        1.0
+                    };
+                    t += scale * h_over_tau * tau;
+                    let y = lag.step(scale * h_over_tau * tau, input.u(t)).unwrap();
+                    let exact = input.propagate(tau, input.u(0.0), 0.0, t);
+                    let e = (y - exact).abs() / (1.0 + input.u(t).abs());
+                    if k + 1 >= hold.degree() {
+                        assert!(
+                            e < 1e-13,
+                            "{hold:?}, h/τ {h_over_tau}, uneven {uneven}, step {k}: {e:e}"
+                        );
+                    } else if h_over_tau <= 1.0 {
+                        // The start-up steps before it are not exact (the check can fail).
+                        assert!(e > 1e-9, "{hold:?}, h/τ {h_over_tau}, step {k}: {e:e}");
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// Error at t = 2 s of a lag in steady state at u(0), driven by u = sin(3t + 0.5).
 fn sine_error(hold: Hold, dt: f64) -> f64 {
     let (tau, w, phase) = (0.1, 3.0, 0.5);

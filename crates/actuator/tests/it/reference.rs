@@ -102,16 +102,24 @@ impl RefActuator {
     /// The lag's step for the zero, quadratic and cubic holds, by quadrature of the variation
     /// of constants formula y(h) = e^(−h/τ)·y₀ + ∫₀ʰ e^(−(h−s)/τ)·p(s) ds/τ, with p the
     /// polynomial through the last commands (Newton's divided differences in absolute time,
-    /// evaluated in Newton form) and 8-point Gauss–Legendre on panels of at most τ/2.
+    /// evaluated in Newton form) and 8-point Gauss–Legendre on panels of at most τ/2. The
+    /// step that first has the hold's full history integrates from the reset instead (from the
+    /// reset value, through every command since).
     fn polynomial_hold_lag(&self, tau: f64, dt: f64, u: f64) -> f64 {
-        let t0 = self.time_s - dt;
-        let previous = match self.hold {
+        let degree = match self.hold {
             Hold::Zero => 0,
             Hold::Linear => 1,
             Hold::Quadratic => 2,
             Hold::Cubic => 3,
-        }
-        .min(self.lag_inputs.len());
+        };
+        let restart = degree >= 2 && self.lag_inputs.len() == degree;
+        let (t0, y0) = if restart {
+            (0.0, self.lag_inputs[0].1)
+        } else {
+            (self.time_s - dt, self.lag)
+        };
+        let dt = self.time_s - t0;
+        let previous = degree.min(self.lag_inputs.len());
         let mut points: Vec<(f64, f64)> = self.lag_inputs[self.lag_inputs.len() - previous..]
             .iter()
             .map(|&(t, v)| (t - t0, v))
@@ -142,7 +150,7 @@ impl RefActuator {
                 integral += 0.5 * width * w * (-(dt - s) / tau).exp() * p(s) / tau;
             }
         }
-        (-dt / tau).exp() * self.lag + integral
+        (-dt / tau).exp() * y0 + integral
     }
 }
 

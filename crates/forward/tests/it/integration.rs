@@ -226,26 +226,28 @@ fn integrators_converge_at_their_orders_on_rough_terrain() {
         ..Rocky7Actuation::default()
     })
     .unwrap();
-    for (name, actuation, integrator, coarse, order) in [
-        ("euler", &ideal, Integrator::Euler, 120, 1.0),
-        ("midpoint", &ideal, Integrator::Midpoint, 60, 2.0),
-        ("rk4", &ideal, Integrator::Rk4, 15, 4.0),
-        ("rk4 + slip", &slip, Integrator::Rk4, 15, 4.0),
-        // The lag's default cubic hold is fourth order once it has seen four commands; its
-        // first two steps (after the reset, with two and three) leave a third-order error in
-        // the lag's state that the position integrates over τ. The linear hold is second order.
-        ("rk4 + lag", &lag, Integrator::Rk4, 120, 3.0),
+    for (name, actuation, integrator, coarse, order, tolerance) in [
+        ("euler", &ideal, Integrator::Euler, 120, 1.0, 0.4),
+        ("midpoint", &ideal, Integrator::Midpoint, 60, 2.0, 0.4),
+        ("rk4", &ideal, Integrator::Rk4, 15, 4.0, 0.4),
+        ("rk4 + slip", &slip, Integrator::Rk4, 15, 4.0, 0.4),
+        // The lag's default cubic hold keeps RK4's fourth order, approached from below: the
+        // error ratio per halving is 5.7, 9.6, 11.3, 12.4 from 80, 120, 160, 240 steps (order
+        // 3.6 at 240 → 480), while the two start-up outputs before the hold's restart (linear,
+        // quadratic) fade. The linear hold is second order.
+        ("rk4 + lag", &lag, Integrator::Rk4, 240, 4.0, 0.6),
         (
             "rk4 + lag (linear hold)",
             &linear_lag,
             Integrator::Rk4,
             60,
             2.0,
+            0.4,
         ),
     ] {
         let p = observed_order(actuation, integrator, coarse);
         assert!(
-            (p - order).abs() < 0.4,
+            (p - order).abs() < tolerance,
             "{name}: observed order {p:.2}, expected {order}"
         );
     }
