@@ -457,8 +457,8 @@ impl Actuator for FirstOrderLag {
                     sigma_dot[j] = t_dot;
                 }
                 let length_dot = t_dot + hd;
-                for j in 2..n {
-                    sigma_dot[j] = (sigma_dot[j] - weights.sigma[j] * length_dot) / length;
+                for (sd, sigma) in sigma_dot.iter_mut().zip(&weights.sigma).take(n).skip(2) {
+                    *sd = (*sd - sigma * length_dot) / length;
                 }
                 (v, sigma_dot, 0.0, length_dot)
             } else {
