@@ -14,9 +14,11 @@
 //!    δᵢ = atan2(ω·xᵢ, v − ω·yᵢ), folded into (−π/2, π/2] with a signed drive speed ±‖vᵢ‖; a fixed
 //!    wheel is commanded its rolling component v − ω·yᵢ and skids laterally at ω·xᵢ.
 //! 2. **Actuator dynamics.** Each drive speed and steering angle follows its command through an
-//!    [`Actuator`]: ideal, first-order lag y' = (u − y)/τ (stepped exactly,
-//!    y ← y + (1 − e^(−dt/τ))(u − y)), transport delay y(t) = u(t − d), rate and acceleration
-//!    limits, saturation (e.g. Rocky 7's ±60° steering), or a pipeline of these.
+//!    [`Actuator`]: ideal, first-order lag y' = (u − y)/τ (stepped exactly for the input its
+//!    [`Hold`] reconstructs between the commands: held, linear, or — the default — the cubic
+//!    through the last four commands, fourth-order accurate for smooth commands at any dt/τ),
+//!    transport delay y(t) = u(t − d), rate and acceleration limits, saturation (e.g. Rocky 7's
+//!    ±60° steering), or a pipeline of these.
 //! 3. **Slip.** A [`SlipModel`] gives the slip fraction s at the current attitude — none,
 //!    constant, s(α) = k·10⁻³·|α_deg|ⁿ + c with α the slope angle from roll and pitch, or a
 //!    table — clipped to [0, 1); each wheel's ground speed is sᵢ' = (1 − s)·yᵢ.

@@ -50,42 +50,65 @@ impl RateLimit {
         self.rate
     }
 
-    /// The derivatives of [`Actuator::step_unchecked`]'s output and rate from the state
-    /// before the step, branch by branch (tangent state: output, rate).
-    fn rate_limit_tangent(
+    /// What a step of `dt_s` toward `command` does from the current state: which bound binds
+    /// and the rate it takes. The step and its tangent both read it, so the tangent follows
+    /// the branch the step takes.
+    #[inline]
+    fn plan(&self, dt_s: f64, command: f64) -> Plan {
+        let error = command - self.output;
+        let raw = error / dt_s;
+        let mut cap = self.max_rate;
+        let mut braking = None;
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        if self.max_accel.is_finite() {
+            let a_dt = self.max_accel * dt_s;
+            // The braking cap (see [`braking_steps`]) with its step count, when it binds.
+            let p = braking_steps(error.abs(), a_dt, dt_s);
+            let b = error.abs() / (dt_s * p) + a_dt * (p - 1.0) / 2.0;
+            if b < cap {
+                cap = b;
+                braking = Some(p);
+            }
+            (lo, hi) = (self.rate - a_dt, self.rate + a_dt);
+        }
+        let wanted = raw.clamp(-cap, cap);
+        let rate = wanted.clamp(lo, hi);
+        Plan {
+            error,
+            raw,
+            cap,
+            braking,
+            wanted,
+            lo,
+            hi,
+            rate,
+            // Land exactly on the command when the step reaches it.
+            lands: rate == raw,
+        }
+    }
+
+    /// The derivatives of a step's output and rate from the state before it, branch by
+    /// branch (tangent state: output, rate).
+    fn plan_tangent(
         &self,
+        plan: &Plan,
         dt_s: f64,
-        command: f64,
         dt_dot: &[f64],
         command_dot: &[f64],
         state: &mut [f64],
         out_dot: &mut [f64],
     ) {
-        let error = command - self.output;
-        let raw = error / dt_s;
-        let accel = self.max_accel.is_finite();
-        // Which bound binds, decided exactly as the step decides it.
-        let mut cap = self.max_rate;
-        let mut braking = None;
-        if accel {
-            let a_dt = self.max_accel * dt_s;
-            let q = error.abs() / (a_dt * dt_s);
-            let p = (((1.0 + 8.0 * q).sqrt() - 1.0) / 2.0).ceil().max(1.0);
-            let b = braking_rate(error.abs(), self.max_accel, dt_s);
-            if b < cap {
-                cap = b;
-                braking = Some(p);
-            }
-        }
-        let wanted = raw.clamp(-cap, cap);
-        let (lo, hi) = if accel {
-            let a_dt = self.max_accel * dt_s;
-            (self.rate - a_dt, self.rate + a_dt)
-        } else {
-            (f64::NEG_INFINITY, f64::INFINITY)
-        };
-        let rate = wanted.clamp(lo, hi);
-        let lands = rate == raw;
+        let &Plan {
+            error,
+            raw,
+            cap,
+            braking,
+            wanted,
+            lo,
+            hi,
+            rate,
+            lands,
+        } = plan;
         for (d, (o, s)) in out_dot
             .iter_mut()
             .zip(state.chunks_exact_mut(2))
@@ -124,16 +147,47 @@ impl RateLimit {
             *o = next;
         }
     }
+
+    /// Take the planned step.
+    #[inline]
+    fn apply(&mut self, plan: &Plan, command: f64, dt_s: f64) -> f64 {
+        self.rate = plan.rate;
+        self.output = if plan.lands {
+            command
+        } else {
+            self.output + plan.rate * dt_s
+        };
+        self.output
+    }
 }
 
-/// The largest rate r ≥ 0 (units/s) from which braking at `accel` in steps of `dt` covers
-/// exactly `distance`: with p = ⌈(√(1 + 8·distance/(a·dt²)) − 1)/2⌉ ≥ 1 steps,
-/// distance = dt·(p·r − a·dt·p(p − 1)/2).
-fn braking_rate(distance: f64, accel: f64, dt: f64) -> f64 {
-    let a_dt = accel * dt;
+/// One step's decisions (see [`RateLimit::plan`]).
+#[derive(Debug, Clone, Copy)]
+struct Plan {
+    /// Command − output, and the rate that would land on the command in one step.
+    error: f64,
+    raw: f64,
+    /// The rate cap (the rate limit or the braking rate) and, when braking binds, its step
+    /// count p.
+    cap: f64,
+    braking: Option<f64>,
+    /// The capped rate, the acceleration window around the current rate, the rate taken.
+    wanted: f64,
+    lo: f64,
+    hi: f64,
+    rate: f64,
+    /// Whether the step lands on the command.
+    lands: bool,
+}
+
+/// The braking cap: the largest rate r ≥ 0 (units/s) from which braking at a = `a_dt`/dt in
+/// steps of `dt` covers exactly `distance` is r = distance/(dt·p) + a·dt·(p − 1)/2, with
+/// p = ⌈(√(1 + 8·distance/(a·dt²)) − 1)/2⌉ ≥ 1 steps (distance = dt·(p·r − a·dt·p(p − 1)/2)).
+/// Returns p.
+#[inline]
+fn braking_steps(distance: f64, a_dt: f64, dt: f64) -> f64 {
     let q = distance / (a_dt * dt);
-    let p = (((1.0 + 8.0 * q).sqrt() - 1.0) / 2.0).ceil().max(1.0);
-    distance / (dt * p) + a_dt * (p - 1.0) / 2.0
+    (((1.0 + 8.0 * q).sqrt() - 1.0) / 2.0).ceil().max(1.0)
 }
 
 impl Actuator for RateLimit {
@@ -149,8 +203,9 @@ impl Actuator for RateLimit {
         state: &mut [f64],
         out_dot: &mut [f64],
     ) -> Result<f64, ActuatorError> {
-        self.rate_limit_tangent(dt_s, command, dt_dot, command_dot, state, out_dot);
-        self.step_unchecked(dt_s, command)
+        let plan = self.plan(dt_s, command);
+        self.plan_tangent(&plan, dt_s, dt_dot, command_dot, state, out_dot);
+        Ok(self.apply(&plan, command, dt_s))
     }
     fn reset(&mut self, value: f64) {
         self.output = value;
@@ -162,26 +217,8 @@ impl Actuator for RateLimit {
     }
     #[inline]
     fn step_unchecked(&mut self, dt_s: f64, command: f64) -> Result<f64, ActuatorError> {
-        let error = command - self.output;
-        let mut cap = self.max_rate;
-        if self.max_accel.is_finite() {
-            cap = cap.min(braking_rate(error.abs(), self.max_accel, dt_s));
-        }
-        let wanted = (error / dt_s).clamp(-cap, cap);
-        let rate = if self.max_accel.is_finite() {
-            let a_dt = self.max_accel * dt_s;
-            wanted.clamp(self.rate - a_dt, self.rate + a_dt)
-        } else {
-            wanted
-        };
-        self.rate = rate;
-        // Land exactly on the command when the step reaches it.
-        self.output = if rate == error / dt_s {
-            command
-        } else {
-            self.output + rate * dt_s
-        };
-        Ok(self.output)
+        let plan = self.plan(dt_s, command);
+        Ok(self.apply(&plan, command, dt_s))
     }
     fn output(&self) -> f64 {
         self.output
