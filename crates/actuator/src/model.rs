@@ -192,6 +192,24 @@ struct WheelState<A> {
     sin_steer: f64,
 }
 
+impl<A> WheelState<A> {
+    /// Record the achieved steering angle and its (sin, cos), computed only when it changed:
+    /// when the wheel is `at_demand` (moving, at the demanded angle of the contact velocity
+    /// (vx, vy) of signed magnitude `speed`) they are that velocity's direction, signed like
+    /// the speed (no trigonometry). Shared by the step and its tangent.
+    #[inline]
+    fn set_steer_angle(&mut self, angle: f64, at_demand: bool, speed: f64, vx: f64, vy: f64) {
+        if angle.to_bits() != self.steer_rad.to_bits() {
+            self.steer_rad = angle;
+            (self.sin_steer, self.cos_steer) = if at_demand && speed.is_normal() {
+                (vy / speed, vx / speed)
+            } else {
+                roughtraj_fastmath::sin_cos_quarter(angle)
+            };
+        }
+    }
+}
+
 /// Rate kinematics + per-wheel actuator dynamics + slip, for any wheel layout.
 ///
 /// Each step: forward rate kinematics turns the command into a drive speed per wheel and a
@@ -437,17 +455,13 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                 state.steer_command_rad = steer_rad;
             }
             let angle = steer.step_unchecked(dt, state.steer_command_rad)?;
-            if angle.to_bits() != state.steer_rad.to_bits() {
-                state.steer_rad = angle;
-                (state.sin_steer, state.cos_steer) =
-                    if moving && angle.to_bits() == steer_rad.to_bits() && speed.is_normal() {
-                        // The wheel is at the demanded angle: its (sin, cos) is the contact
-                        // velocity's direction, signed like the speed (no trigonometry).
-                        (vy / speed, vx / speed)
-                    } else {
-                        roughtraj_fastmath::sin_cos_quarter(angle)
-                    };
-            }
+            state.set_steer_angle(
+                angle,
+                moving && angle.to_bits() == steer_rad.to_bits(),
+                speed,
+                vx,
+                vy,
+            );
             WheelLayout::accumulate_steered(
                 w,
                 state.speed_mps,
@@ -697,15 +711,13 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                 steer_state,
                 &mut wt.steer[..nd],
             )?;
-            if angle.to_bits() != ws.steer_rad.to_bits() {
-                ws.steer_rad = angle;
-                (ws.sin_steer, ws.cos_steer) =
-                    if moving && angle.to_bits() == steer_rad.to_bits() && speed.is_normal() {
-                        (vy / speed, vx / speed)
-                    } else {
-                        roughtraj_fastmath::sin_cos_quarter(angle)
-                    };
-            }
+            ws.set_steer_angle(
+                angle,
+                moving && angle.to_bits() == steer_rad.to_bits(),
+                speed,
+                vx,
+                vy,
+            );
             let (c, sn, sp) = (ws.cos_steer, ws.sin_steer, ws.speed_mps);
             for d in 0..nd {
                 // b = s·(cos δ, sin δ): ḃ = ṡ·(cos, sin) + s·δ̇·(−sin, cos).
