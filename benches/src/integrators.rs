@@ -65,7 +65,7 @@ impl Candidate {
     /// A label such as `rk4 5 cm / 100 ms`.
     pub fn label(&self) -> String {
         if self.default_rule {
-            return "**default** (rk4 ≤ 20 cm, ≤ ½ cell, ≤ 0.4 τ)".to_string();
+            return "**default** (rk4 ≤ 20 cm, ≤ ½ cell, cubic-hold lags)".to_string();
         }
         let name = match self.integrator {
             Integrator::Euler => "euler",

@@ -171,7 +171,7 @@ pub fn rocky7_planar_generator() -> Result<Generator<RockerBogie, Actuation>, In
 }
 
 /// A Rocky 7 trajectory generator (disc contact, default simulation and generator options:
-/// RK4 steps of at most 20 cm / 0.4 s and 0.4 of the shortest actuator time constant,
+/// RK4 steps of at most 20 cm / 0.4 s (lags with the default cubic hold add no bound),
 /// tolerances 1 mm / 0.01 rad / 0.01 rad/s).
 pub fn rocky7_generator(
     actuation: Actuation,
