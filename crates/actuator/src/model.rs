@@ -48,6 +48,14 @@ pub trait ActuationModel: Clone + Send + Sync + std::fmt::Debug {
         None
     }
 
+    /// The time constant (s) the simulator's steps must resolve, if any
+    /// ([`Actuator::time_constant_to_resolve`]: a lag whose hold is not exact for smooth
+    /// commands, or a lag behind a delay or rate limit). By default,
+    /// [`ActuationModel::time_constant`].
+    fn time_constant_to_resolve(&self) -> Option<f64> {
+        self.time_constant()
+    }
+
     /// True when every actuator is memoryless (identity or saturation; slip is a function of
     /// the attitude): the achieved velocity is then a function of the current command and
     /// attitude, and the forward integrators keep their full order. By default,
@@ -182,6 +190,24 @@ struct WheelState<A> {
     steer_rad: f64,
     cos_steer: f64,
     sin_steer: f64,
+}
+
+impl<A> WheelState<A> {
+    /// Record the achieved steering angle and its (sin, cos), computed only when it changed:
+    /// when the wheel is `at_demand` (moving, at the demanded angle of the contact velocity
+    /// (vx, vy) of signed magnitude `speed`) they are that velocity's direction, signed like
+    /// the speed (no trigonometry). Shared by the step and its tangent.
+    #[inline]
+    fn set_steer_angle(&mut self, angle: f64, at_demand: bool, speed: f64, vx: f64, vy: f64) {
+        if angle.to_bits() != self.steer_rad.to_bits() {
+            self.steer_rad = angle;
+            (self.sin_steer, self.cos_steer) = if at_demand && speed.is_normal() {
+                (vy / speed, vx / speed)
+            } else {
+                roughtraj_fastmath::sin_cos_quarter(angle)
+            };
+        }
+    }
 }
 
 /// Rate kinematics + per-wheel actuator dynamics + slip, for any wheel layout.
@@ -429,17 +455,13 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                 state.steer_command_rad = steer_rad;
             }
             let angle = steer.step_unchecked(dt, state.steer_command_rad)?;
-            if angle.to_bits() != state.steer_rad.to_bits() {
-                state.steer_rad = angle;
-                (state.sin_steer, state.cos_steer) =
-                    if moving && angle.to_bits() == steer_rad.to_bits() && speed.is_normal() {
-                        // The wheel is at the demanded angle: its (sin, cos) is the contact
-                        // velocity's direction, signed like the speed (no trigonometry).
-                        (vy / speed, vx / speed)
-                    } else {
-                        roughtraj_fastmath::sin_cos_quarter(angle)
-                    };
-            }
+            state.set_steer_angle(
+                angle,
+                moving && angle.to_bits() == steer_rad.to_bits(),
+                speed,
+                vx,
+                vy,
+            );
             WheelLayout::accumulate_steered(
                 w,
                 state.speed_mps,
@@ -468,6 +490,18 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
             let t = crate::dynamics::shorter(
                 w.drive.time_constant(),
                 w.steer.as_ref().and_then(Actuator::time_constant),
+            );
+            crate::dynamics::shorter(acc, t)
+        })
+    }
+
+    fn time_constant_to_resolve(&self) -> Option<f64> {
+        self.wheels.iter().fold(None, |acc, w| {
+            let t = crate::dynamics::shorter(
+                w.drive.time_constant_to_resolve(),
+                w.steer
+                    .as_ref()
+                    .and_then(Actuator::time_constant_to_resolve),
             );
             crate::dynamics::shorter(acc, t)
         })
@@ -677,15 +711,13 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                 steer_state,
                 &mut wt.steer[..nd],
             )?;
-            if angle.to_bits() != ws.steer_rad.to_bits() {
-                ws.steer_rad = angle;
-                (ws.sin_steer, ws.cos_steer) =
-                    if moving && angle.to_bits() == steer_rad.to_bits() && speed.is_normal() {
-                        (vy / speed, vx / speed)
-                    } else {
-                        roughtraj_fastmath::sin_cos_quarter(angle)
-                    };
-            }
+            ws.set_steer_angle(
+                angle,
+                moving && angle.to_bits() == steer_rad.to_bits(),
+                speed,
+                vx,
+                vy,
+            );
             let (c, sn, sp) = (ws.cos_steer, ws.sin_steer, ws.speed_mps);
             for d in 0..nd {
                 // b = s·(cos δ, sin δ): ḃ = ṡ·(cos, sin) + s·δ̇·(−sin, cos).

@@ -1,7 +1,7 @@
 //! The default forward model against closed forms and independent integrations, and the
 //! convergence order of every integrator (docs/models.md, the integrator study).
 
-use roughtraj_actuator::{Actuation, BodyVelocity, Rocky7Actuation, SlipSpec};
+use roughtraj_actuator::{Actuation, BodyVelocity, Hold, Rocky7Actuation, SlipSpec};
 use roughtraj_forward::{
     Integrator, PolynomialControls, SimOptions, Simulator, StartState, VehicleState, wrap_angle,
 };
@@ -221,16 +221,33 @@ fn integrators_converge_at_their_orders_on_rough_terrain() {
     })
     .unwrap();
     let lag = Actuation::rocky7(&Rocky7Actuation::default()).unwrap();
-    for (name, actuation, integrator, coarse, order) in [
-        ("euler", &ideal, Integrator::Euler, 120, 1.0),
-        ("midpoint", &ideal, Integrator::Midpoint, 60, 2.0),
-        ("rk4", &ideal, Integrator::Rk4, 15, 4.0),
-        ("rk4 + slip", &slip, Integrator::Rk4, 15, 4.0),
-        ("rk4 + lag", &lag, Integrator::Rk4, 60, 2.0),
+    let linear_lag = Actuation::rocky7(&Rocky7Actuation {
+        lag_hold: Hold::Linear,
+        ..Rocky7Actuation::default()
+    })
+    .unwrap();
+    for (name, actuation, integrator, coarse, order, tolerance) in [
+        ("euler", &ideal, Integrator::Euler, 120, 1.0, 0.4),
+        ("midpoint", &ideal, Integrator::Midpoint, 60, 2.0, 0.4),
+        ("rk4", &ideal, Integrator::Rk4, 15, 4.0, 0.4),
+        ("rk4 + slip", &slip, Integrator::Rk4, 15, 4.0, 0.4),
+        // The lag's default cubic hold keeps RK4's fourth order, approached from below: the
+        // error ratio per halving is 5.7, 9.6, 11.3, 12.4 from 80, 120, 160, 240 steps (order
+        // 3.6 at 240 → 480), while the two start-up outputs before the hold's restart (linear,
+        // quadratic) fade. The linear hold is second order.
+        ("rk4 + lag", &lag, Integrator::Rk4, 240, 4.0, 0.6),
+        (
+            "rk4 + lag (linear hold)",
+            &linear_lag,
+            Integrator::Rk4,
+            60,
+            2.0,
+            0.4,
+        ),
     ] {
         let p = observed_order(actuation, integrator, coarse);
         assert!(
-            (p - order).abs() < 0.4,
+            (p - order).abs() < tolerance,
             "{name}: observed order {p:.2}, expected {order}"
         );
     }
@@ -262,10 +279,27 @@ fn default_step_rule_resolves_grid_cells_and_actuator_time_constants() {
     // A wave of wave number 10 rad/m: ℓ = 0.1 m, steps ≤ 5 cm → 120.
     let wave = Wave::new(0.01, 10.0, 0.0, 0.0, 0.0).unwrap();
     assert_eq!(ideal.step_count(&wave, &c).unwrap(), 120);
-    // Lags of 0.1 s (drive) and 0.2 s (steering): steps ≤ 0.4 × 0.1 s = 40 ms → 150.
-    let lag = sim(
-        Actuation::rocky7(&Rocky7Actuation::default()).unwrap(),
-        SimOptions::default(),
+    // Lags of 0.1 s (drive) and 0.2 s (steering) with the default cubic hold: no bound from
+    // τ, the ideal actuators' 30 steps.
+    let lag = |settings: Rocky7Actuation| {
+        sim(Actuation::rocky7(&settings).unwrap(), SimOptions::default())
+            .step_count(&Plane::FLAT, &c)
+            .unwrap()
+    };
+    assert_eq!(lag(Rocky7Actuation::default()), 30);
+    // With the linear hold, or behind a delay: steps ≤ 0.4 × 0.1 s = 40 ms → 150.
+    assert_eq!(
+        lag(Rocky7Actuation {
+            lag_hold: Hold::Linear,
+            ..Rocky7Actuation::default()
+        }),
+        150
     );
-    assert_eq!(lag.step_count(&Plane::FLAT, &c).unwrap(), 150);
+    assert_eq!(
+        lag(Rocky7Actuation {
+            delay_s: 0.05,
+            ..Rocky7Actuation::default()
+        }),
+        150
+    );
 }
