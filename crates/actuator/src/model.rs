@@ -64,6 +64,13 @@ pub trait ActuationModel: Clone + Send + Sync + std::fmt::Debug {
         self.is_identity()
     }
 
+    /// The lowest discretisation order of any actuator ([`Actuator::discretisation_order`]):
+    /// the order the forward integrators reach with this model is the lower of theirs and this
+    /// one (None: no bound). By default None when memoryless, else 2.
+    fn discretisation_order(&self) -> Option<u32> {
+        (!self.is_memoryless()).then_some(2)
+    }
+
     /// The achieved body velocity the current actuator state produces at `attitude`, without
     /// advancing time — after a reset, the velocity at t = 0⁺ (with slip it differs from the
     /// reset velocity: the wheels turn at it, the ground moves by (1 − s) of it). None means
@@ -504,6 +511,16 @@ impl<A: Actuator, S: SlipModel> ActuationModel for Actuation<A, S> {
                     .and_then(Actuator::time_constant_to_resolve),
             );
             crate::dynamics::shorter(acc, t)
+        })
+    }
+
+    fn discretisation_order(&self) -> Option<u32> {
+        self.wheels.iter().fold(None, |acc, w| {
+            let o = crate::dynamics::lower_order(
+                w.drive.discretisation_order(),
+                w.steer.as_ref().and_then(Actuator::discretisation_order),
+            );
+            crate::dynamics::lower_order(acc, o)
         })
     }
 

@@ -412,9 +412,9 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
     }
 
     /// The integration-error estimate of `controls`, whose simulation is `trajectory` (see
-    /// [`IntegrationEstimate`]): one terminal-only simulation with half the steps (twice the
-    /// steps when there are too few to halve or the coarse simulation fails). None when that
-    /// simulation fails.
+    /// [`IntegrationEstimate`]): one terminal-only simulation with half the steps for memoryless
+    /// actuation, twice the steps with actuator dynamics (or when there are too few to halve,
+    /// or the coarse simulation fails). None when that simulation fails.
     pub fn integration_estimate<T: Terrain + ?Sized>(
         &mut self,
         terrain: &T,
@@ -426,11 +426,15 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         let steps = trajectory.samples.len().checked_sub(1)?.max(1);
         let order = observed_order(
             self.full.options().integrator,
-            self.full.actuation().is_memoryless(),
+            self.full.actuation().discretisation_order(),
         );
-        // The companion simulation: half the steps (a quarter of the cost of twice the steps),
-        // else — too few steps to halve, or the coarse drive fails — twice the steps.
-        let coarse = (steps >= 2)
+        // The companion simulation: half the steps (a quarter of the cost of twice the steps)
+        // with memoryless actuation, whose error is in its asymptotic range at half the steps
+        // (estimate / true 0.91–1.01 on the crater); else — actuator dynamics, whose error
+        // ratio on halving the steps is still far from 2^p there (the cubic-hold lag: ~6, so
+        // the coarse estimate would be a third of the error), too few steps to halve, or the
+        // coarse drive fails — twice the steps.
+        let coarse = (steps >= 2 && self.full.actuation().is_memoryless())
             .then(|| {
                 self.full
                     .simulate_terminal(terrain, start, controls, Some(steps / 2))

@@ -88,7 +88,10 @@ pub struct FlatMiss {
 /// solution's controls: the discretisation error that the terminal error does not show.
 ///
 /// Estimated by Richardson extrapolation. The solution's controls are simulated again with
-/// half the steps (n → m = ⌊n/2⌋; twice the steps when n < 2 or that simulation fails); with
+/// half the steps for memoryless actuation (n → m = ⌊n/2⌋), twice the steps with actuator
+/// dynamics (whose error is not yet in its asymptotic range at half the default steps: the
+/// cubic-hold lag's error shrinks ~6× on halving where 2^4 = 16 is assumed) or when n < 2 or
+/// the coarse simulation fails; with
 /// the global error e(h) ≈ C h^p of an order-p integrator and h ∝ 1/steps,
 /// e(h_n) ≈ |y_m − y_n| / ((n/m)^p − 1) — for m = n/2, |y_m − y_n| / (2^p − 1). The coarse
 /// companion costs a quarter of the fine one (n/2 steps instead of 2n) and measured as well on
@@ -147,14 +150,16 @@ impl Solution {
     }
 }
 
-/// The integrator's observed global order on the kinetic model (docs/models.md, the
-/// integrator study): Euler 1, midpoint 2; RK4 4 with memoryless actuation (ideal, slip) and
-/// 2 when the actuators have dynamics (the lag's linear hold is second order).
-pub fn observed_order(integrator: Integrator, memoryless_actuation: bool) -> u32 {
-    match integrator {
+/// The forward model's global order (docs/models.md, the integrator study): the integrator's
+/// (Euler 1, midpoint 2, RK4 4), or the actuators' discretisation order where it is lower
+/// (`actuation_order`, from `ActuationModel::discretisation_order`: None for memoryless
+/// actuation — ideal, slip —; a lag's hold degree + 1, so 4 for the default cubic hold and 2 for
+/// the linear one; 2 for delays and rate limits).
+pub fn observed_order(integrator: Integrator, actuation_order: Option<u32>) -> u32 {
+    let own = match integrator {
         Integrator::Euler => 1,
         Integrator::Midpoint => 2,
-        Integrator::Rk4 if memoryless_actuation => 4,
-        Integrator::Rk4 => 2,
-    }
+        Integrator::Rk4 => 4,
+    };
+    actuation_order.map_or(own, |a| own.min(a.max(1)))
 }

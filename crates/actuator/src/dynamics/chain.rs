@@ -1,6 +1,6 @@
 //! Two actuators in series, as a generic type.
 
-use super::{Actuator, shorter};
+use super::{Actuator, lower_order, shorter};
 use crate::ActuatorError;
 
 /// Two actuators in series: `first`'s output is `second`'s command (e.g. delay then lag).
@@ -55,5 +55,11 @@ impl<A: Actuator, B: Actuator> Actuator for Chain<A, B> {
     }
     fn is_memoryless(&self) -> bool {
         self.first.is_memoryless() && self.second.is_memoryless()
+    }
+    fn discretisation_order(&self) -> Option<u32> {
+        lower_order(
+            self.first.discretisation_order(),
+            self.second.discretisation_order(),
+        )
     }
 }

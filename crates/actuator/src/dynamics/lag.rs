@@ -514,6 +514,11 @@ impl Actuator for FirstOrderLag {
     fn time_constant(&self) -> Option<f64> {
         Some(self.tau_s)
     }
+    fn discretisation_order(&self) -> Option<u32> {
+        // Exact for polynomial commands up to the hold's degree: the error is that of the
+        // command's next Taylor term over a step.
+        Some(u32::try_from(self.hold.degree()).map_or(4, |d| d + 1))
+    }
     fn time_constant_to_resolve(&self) -> Option<f64> {
         // Exact up to degree 3: the error then depends on the step and the command's smoothness,
         // not on τ (docs/models.md §4).

@@ -86,6 +86,16 @@ pub trait Actuator: Clone + Send + Sync + std::fmt::Debug {
         self.is_identity()
     }
 
+    /// The order at which this stage's discretisation converges to its continuous-time model
+    /// for the forward model's smooth commands, when it bounds the integrators' order (the
+    /// integration-error estimate's Richardson order is the lower of the two): None for a
+    /// memoryless stage; a lag's hold degree + 1; 2 for a delay (its samples are interpolated
+    /// linearly) and a rate limit (its output kinks where a bound starts or stops binding). By
+    /// default None when memoryless, else 2.
+    fn discretisation_order(&self) -> Option<u32> {
+        (!self.is_memoryless()).then_some(2)
+    }
+
     /// Tangent (forward-mode derivative) support: the number of scalars of tangent state the
     /// actuator carries per direction (0 for a stateless one), or None when it cannot
     /// propagate derivatives. See [`Actuator::step_tangent`].
@@ -123,6 +133,15 @@ pub const MAX_DIRECTIONS: usize = 16;
 
 /// The shorter of two optional time constants.
 pub(crate) fn shorter(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, None) => a,
+        (None, b) => b,
+    }
+}
+
+/// The lower of two optional discretisation orders (None: no bound).
+pub(crate) fn lower_order(a: Option<u32>, b: Option<u32>) -> Option<u32> {
     match (a, b) {
         (Some(a), Some(b)) => Some(a.min(b)),
         (a, None) => a,

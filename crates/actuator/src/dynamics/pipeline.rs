@@ -3,7 +3,7 @@
 
 use super::{
     Actuator, Delay, FirstOrderLag, Ideal, MAX_DIRECTIONS, RateLimit, Saturation, check_step,
-    shorter,
+    lower_order, shorter,
 };
 use crate::ActuatorError;
 
@@ -125,6 +125,15 @@ impl Actuator for Stage {
         match self {
             Self::Lag(a) => a.time_constant(),
             _ => None,
+        }
+    }
+    fn discretisation_order(&self) -> Option<u32> {
+        match self {
+            Self::Ideal(a) => a.discretisation_order(),
+            Self::Lag(a) => a.discretisation_order(),
+            Self::Delay(a) => a.discretisation_order(),
+            Self::RateLimit(a) => a.discretisation_order(),
+            Self::Saturation(a) => a.discretisation_order(),
         }
     }
     fn is_memoryless(&self) -> bool {
@@ -296,5 +305,10 @@ impl Actuator for Dynamics {
     }
     fn is_memoryless(&self) -> bool {
         self.stages.iter().all(Actuator::is_memoryless)
+    }
+    fn discretisation_order(&self) -> Option<u32> {
+        self.stages
+            .iter()
+            .fold(None, |acc, s| lower_order(acc, s.discretisation_order()))
     }
 }

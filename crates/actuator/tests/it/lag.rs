@@ -211,3 +211,29 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn discretisation_orders_follow_the_hold_and_the_slowest_stage() {
+    use roughtraj_actuator::{Actuation, ActuationModel, Chain, Delay, Rocky7Actuation};
+    // The hold's degree + 1: the order the sine test above measures.
+    for (hold, order) in HOLDS.into_iter().zip([1, 2, 3, 4]) {
+        let lag = FirstOrderLag::new(0.1).unwrap().with_hold(hold);
+        assert_eq!(lag.discretisation_order(), Some(order), "{hold:?}");
+    }
+    // A delay interpolates its samples linearly: a cubic lag behind it is second order.
+    let delayed = Chain::new(
+        Delay::new(0.05, 1e-3).unwrap(),
+        FirstOrderLag::new(0.1).unwrap().with_hold(Hold::Cubic),
+    );
+    assert_eq!(delayed.discretisation_order(), Some(2));
+    // Rocky 7: the default cubic-hold lags, the linear hold, ideal actuators.
+    let default = Actuation::rocky7(&Rocky7Actuation::default()).unwrap();
+    assert_eq!(default.discretisation_order(), Some(4));
+    let linear = Actuation::rocky7(&Rocky7Actuation {
+        lag_hold: Hold::Linear,
+        ..Rocky7Actuation::default()
+    })
+    .unwrap();
+    assert_eq!(linear.discretisation_order(), Some(2));
+    assert_eq!(Actuation::rocky7_ideal().discretisation_order(), None);
+}
