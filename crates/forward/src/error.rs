@@ -4,7 +4,7 @@ use roughtraj_actuator::ActuatorError;
 use roughtraj_suspension::SettleError;
 
 /// Why a forward simulation (or a control profile) was rejected.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ForwardError {
     /// The duration t_f is not a positive finite number.
     #[error("duration t_f = {duration} s is not a positive finite number of seconds")]
@@ -61,9 +61,7 @@ pub enum ForwardError {
         max: usize,
     },
     /// The vehicle left the terrain's domain.
-    #[error(
-        "the vehicle left the terrain at step {step}, t = {t:.3} s, near ({x:.3}, {y:.3}) m: {source}"
-    )]
+    #[error("the vehicle left the terrain at step {step}, t = {t:.3} s, near ({x:.3}, {y:.3}) m")]
     LeftTerrain {
         /// Step index at which it happened.
         step: usize,
@@ -77,7 +75,7 @@ pub enum ForwardError {
         source: SettleError,
     },
     /// The suspension could not be settled.
-    #[error("the suspension failed at step {step}, t = {t:.3} s, at ({x:.3}, {y:.3}) m: {source}")]
+    #[error("the suspension failed at step {step}, t = {t:.3} s, at ({x:.3}, {y:.3}) m")]
     Suspension {
         /// Step index at which it happened.
         step: usize,
@@ -91,7 +89,7 @@ pub enum ForwardError {
         source: SettleError,
     },
     /// The actuation model rejected a step.
-    #[error("the actuation model failed at step {step}, t = {t:.3} s: {source}")]
+    #[error("the actuation model failed at step {step}, t = {t:.3} s")]
     Actuation {
         /// Step index.
         step: usize,

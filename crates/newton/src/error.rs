@@ -74,7 +74,7 @@ pub enum OptionsError {
 #[derive(Debug, Error)]
 pub enum SolveError<E: std::error::Error + 'static> {
     /// The options do not fit the problem.
-    #[error("invalid solver options: {0}")]
+    #[error("invalid solver options")]
     Options(#[from] OptionsError),
     /// The problem's size differs from the size the solver was built for.
     #[error(
@@ -100,14 +100,14 @@ pub enum SolveError<E: std::error::Error + 'static> {
     },
     /// The residuals could not be evaluated at the initial point.
     #[error(
-        "the residuals could not be evaluated at the initial point (start from a point the problem can evaluate): {0}"
+        "the residuals could not be evaluated at the initial point (start from a point the problem can evaluate)"
     )]
     InitialEvaluation(#[source] E),
     /// The Jacobian could not be evaluated (analytic: the problem's error; finite differences:
     /// both probe directions of one parameter failed). The parameters passed to the solver hold
     /// the best iterate found so far.
     #[error(
-        "the Jacobian could not be evaluated at iteration {iteration} ({}); use smaller finite-difference steps or keep the iterate away from the problem's domain edge: {source}",
+        "the Jacobian could not be evaluated at iteration {iteration} ({}); use smaller finite-difference steps or keep the iterate away from the problem's domain edge",
         jacobian_failure_site(*.param)
     )]
     Jacobian {

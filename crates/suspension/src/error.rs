@@ -74,10 +74,10 @@ pub enum StopReason {
 }
 
 /// Why a settle failed. Every variant says which input to fix.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SettleError {
     /// A wheel's contact search left the terrain's domain (or met a no-data cell).
-    #[error("wheel {wheel} is off the terrain: {source}")]
+    #[error("wheel {wheel} is off the terrain")]
     OffTerrain {
         /// The wheel's name.
         wheel: &'static str,

@@ -233,7 +233,7 @@ pub const MAX_UNDERSIDE_GRID: usize = 64;
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum HazardError {
     /// The terrain could not be sampled under a wheel rim or a collision box.
-    #[error("the terrain under the {what} cannot be sampled: {source}")]
+    #[error("the terrain under the {what} cannot be sampled")]
     Terrain {
         /// `wheel rim` or `collision box`.
         what: &'static str,
@@ -263,7 +263,7 @@ pub enum HazardError {
         reason: &'static str,
     },
     /// The body geometry or the limits are invalid (the message names the field).
-    #[error("{0}")]
+    #[error(transparent)]
     Body(#[from] GeometryError),
 }
 

@@ -423,5 +423,11 @@ fn invalid_inputs_are_typed_errors() {
     };
     let e = hazard::evaluate(&rb, &far, &body, &ok, &HazardOptions::default()).unwrap_err();
     assert!(matches!(e, hazard::HazardError::Terrain { .. }), "{e}");
-    assert!(e.to_string().contains("outside the terrain"), "{e}");
+    let cause = std::error::Error::source(&e).map(ToString::to_string);
+    assert!(
+        cause
+            .as_deref()
+            .is_some_and(|c| c.contains("outside the terrain")),
+        "{e}: {cause:?}"
+    );
 }
