@@ -82,11 +82,11 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         text.push_str(&format!("  {}\n", p.display()));
     }
     crate::output::print(&text)?;
-    match &run.failure {
+    match run.failure {
         None => Ok(()),
-        Some(message) => Err(CliError::NotConverged {
-            path: run.source.clone(),
-            message: message.clone(),
+        Some(failure) => Err(CliError::NotConverged {
+            path: run.source,
+            source: Box::new(failure),
         }),
     }
 }

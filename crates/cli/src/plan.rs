@@ -21,6 +21,7 @@ use roughtraj::{HazardReport, PlanError, Scenario, Vehicle};
 
 use crate::CliError;
 use crate::cli::PlanArgs;
+use crate::error::{BestTrajectory, OffMapError, PlanFailure, ScenarioProblem};
 use crate::output::{self, Inputs, PendingFile};
 use crate::plot::{self, Figure};
 use crate::table::{self, JsonSamples};
@@ -34,8 +35,9 @@ pub struct PlanRun {
     pub scenario: Scenario,
     /// The solution, or the best iterate when the solve did not converge.
     pub solution: Solution,
-    /// The generator's message when the solve did not converge.
-    pub failure: Option<String>,
+    /// Why the plan failed (not converged, or refused by `reject_hazards`), None when it
+    /// converged.
+    pub failure: Option<PlanFailure>,
     /// Wall-clock time of the solve.
     pub elapsed: Duration,
     /// The terrain.
@@ -168,28 +170,21 @@ pub fn solve_with(
     limits: &ReadLimits,
     lut: Option<&roughtraj_lattice::lut::Lut>,
 ) -> Result<PlanRun, CliError> {
-    let invalid = |message: String| CliError::InvalidScenario {
+    let invalid = |problem: ScenarioProblem| CliError::ScenarioSetup {
         path: source.to_path_buf(),
-        message,
+        source: Box::new(problem),
     };
-    scenario.validate().map_err(|e| invalid(e.to_string()))?;
+    scenario.validate().map_err(|e| invalid(e.into()))?;
     scenario.goal = scenario.wrapped_goal();
     if let Err(e) = scenario.vehicle.simulation.validate() {
-        return Err(invalid(format!("vehicle.simulation: {e}")));
+        return Err(invalid(ScenarioProblem::Simulation(e)));
     }
-    let mut planner = scenario.planner_with(base_dir, limits).map_err(|e| {
-        invalid(match e {
-            PlanError::Terrain(e) => locate_terrain_error(source, limits, &e),
-            PlanError::Actuation(e) => format!("vehicle.actuation: {e}"),
-            PlanError::Vehicle(e) => format!("vehicle: {e}"),
-            PlanError::Inverse(InverseError::InvalidOption { field, reason }) => {
-                format!("solver.{field}: {reason}")
-            }
-            PlanError::Inverse(e) => e.to_string(),
-            PlanError::Hazards(e) => e.to_string(),
-            PlanError::HazardLimit(e) => e.to_string(),
-        })
-    })?;
+    let mut planner = scenario
+        .planner_with(base_dir, limits)
+        .map_err(|e| match e {
+            PlanError::Terrain(e) => invalid(locate_terrain_error(source, limits, e)),
+            e => invalid(e.into()),
+        })?;
     let start = scenario.start;
     let start_pose = PlanarPose {
         x: start.x,
@@ -198,10 +193,10 @@ pub fn solve_with(
     };
     let goal_pose = scenario.goal.to_world(start_pose);
     for (field, pose) in [("start", start_pose), ("goal", goal_pose)] {
-        check_on_map(&mut planner, pose).map_err(|message| CliError::OffMap {
+        check_on_map(&mut planner, pose).map_err(|e| CliError::OffMap {
             path: source.to_path_buf(),
             field,
-            message,
+            source: Box::new(e),
         })?;
     }
     // A lookup table seeds the flat stage with its interpolation at the goal (no converged node
@@ -215,37 +210,26 @@ pub fn solve_with(
     let started = Instant::now();
     let result = planner.plan_from(&scenario.start, &scenario.goal, seed.as_deref());
     let elapsed = started.elapsed();
-    let (solution, failure) = match result {
+    let (mut solution, error) = match result {
         Ok(s) => (s, None),
-        Err(e @ (InverseError::NotConverged { .. } | InverseError::IntegrationError { .. })) => {
-            let message = e.to_string();
-            match e {
-                InverseError::NotConverged { best, .. } => (*best, Some(message)),
-                InverseError::IntegrationError { solution, .. } => (*solution, Some(message)),
-                _ => {
-                    return Err(CliError::PlanFailed {
+        Err(e) => match best_iterate(&e) {
+            Some(best) => (best.clone(), Some(e)),
+            None => {
+                return Err(match e {
+                    InverseError::NonFinite { field } => CliError::InvalidScenario {
                         path: source.to_path_buf(),
-                        message,
-                    });
-                }
+                        message: format!("`{field}` is not a finite number; give a finite value"),
+                    },
+                    e => CliError::PlanFailed {
+                        path: source.to_path_buf(),
+                        source: Box::new(e),
+                    },
+                });
             }
-        }
-        Err(e) => {
-            let message = match e {
-                InverseError::NonFinite { field } => {
-                    format!("`{field}` is not a finite number; give a finite value")
-                }
-                e => e.to_string(),
-            };
-            return Err(CliError::PlanFailed {
-                path: source.to_path_buf(),
-                message,
-            });
-        }
+        },
     };
-    let mut solution = solution;
-    let mut failure = failure;
-    if failure.is_some()
+    let mut written = None;
+    if error.is_some()
         && solution
             .trajectory
             .samples
@@ -260,7 +244,6 @@ pub fn solve_with(
             vehicle.actuation.clone(),
             vehicle.simulation,
         )
-        .map_err(|e| e.to_string())
         .and_then(|mut sim| {
             sim.simulate_trajectory(
                 planner.terrain().as_ref(),
@@ -268,19 +251,16 @@ pub fn solve_with(
                 &solution.stage.controls,
                 None,
             )
-            .map_err(|e| e.to_string())
         });
-        let note = match driven {
+        written = Some(match driven {
             Ok(t) => {
                 solution.trajectory = t;
-                "; the trajectory written is its best controls driven on the terrain".to_string()
+                BestTrajectory::Driven
             }
-            Err(e) => format!(
-                "; its best controls cannot be driven on the terrain ({e}), so the trajectory written is the flat-ground motion: z, roll, pitch 0 and the joint and contact columns empty"
-            ),
-        };
-        failure = failure.map(|f| f + &note);
+            Err(e) => BestTrajectory::FlatGround(e),
+        });
     }
+    let failure = error.map(|error| PlanFailure::Solve { error, written });
     let mut run = PlanRun {
         source: source.to_path_buf(),
         terrain: planner.terrain().clone(),
@@ -294,6 +274,16 @@ pub fn solve_with(
     Ok(run)
 }
 
+/// The best iterate a failed solve carries (not converged, or an integration error above the
+/// tolerances), None for other failures.
+pub fn best_iterate(e: &InverseError) -> Option<&Solution> {
+    match e {
+        InverseError::NotConverged { best, .. } => Some(best),
+        InverseError::IntegrationError { solution, .. } => Some(solution),
+        _ => None,
+    }
+}
+
 /// `[solver] reject_hazards`: a converged run whose trajectory violates the vehicle's hazard
 /// limits becomes a failed one (exit code 3, outputs still written) whose message is the typed
 /// [`roughtraj::HazardRejection`]'s (the offending sample, measure, value and limit); so does
@@ -304,52 +294,56 @@ pub fn apply_reject_hazards(run: &mut PlanRun) {
     }
     run.failure = match run.hazards() {
         None => None,
-        Some(Err(e)) => Some(format!(
-            "the hazards of the plan cannot be evaluated ({e}), and `reject_hazards` refuses a plan it cannot check"
-        )),
+        Some(Err(e)) => Some(PlanFailure::HazardsUnknown(e)),
         Some(Ok(report)) => match report.first_violation() {
             None => None,
             Some(_) => match hazards::reject_violations(run.solution.clone(), report) {
-                Err(rejection) => Some(rejection.to_string()),
+                Err(rejection) => Some(PlanFailure::Hazards(rejection)),
                 Ok(_) => None,
             },
         },
     };
 }
 
-/// The terrain error's message, prefixed with the line of the offending value when the scenario
-/// is a TOML file that writes it (the error is found after parsing, when spans are gone).
-fn locate_terrain_error(source: &Path, limits: &ReadLimits, e: &TerrainBuildError) -> String {
-    if let TerrainBuildError::InvalidParameter { at, source: p } = e
+/// The terrain error, with the line of the offending value when the scenario is a TOML file
+/// that writes it (the error is found after parsing, when spans are gone).
+fn locate_terrain_error(
+    source: &Path,
+    limits: &ReadLimits,
+    e: TerrainBuildError,
+) -> ScenarioProblem {
+    if let TerrainBuildError::InvalidParameter { at, source: p } = &e
         && extension(source).as_deref() == Some("toml")
         && let Ok(text) = read_to_string_bounded(source, limits.max_bytes)
         && let Some(line) = roughtraj::toml_field_line(&text, at, p.field)
     {
-        return format!("line {line}: {e}");
+        return ScenarioProblem::TerrainAt { line, source: e };
     }
-    e.to_string()
+    ScenarioProblem::Terrain(e)
 }
 
-/// Err(message) when the rover cannot stand at `pose` because the pose or a wheel is off the
-/// map. Non-finite poses are left to the generator (which names the field).
-fn check_on_map(planner: &mut roughtraj::Planner, pose: PlanarPose) -> Result<(), String> {
+/// Why the rover cannot stand at `pose`: the pose or a wheel is off the map. Non-finite poses
+/// are left to the generator (which names the field).
+fn check_on_map(planner: &mut roughtraj::Planner, pose: PlanarPose) -> Result<(), OffMapError> {
     if !(pose.x.is_finite() && pose.y.is_finite() && pose.yaw.is_finite()) {
         return Ok(());
     }
     let domain = planner.terrain().domain();
     if !domain.contains(pose.x, pose.y) {
-        return Err(format!(
-            "({:.3}, {:.3}) m (world frame) is outside the terrain, which covers {}; move it or extend the map",
-            pose.x,
-            pose.y,
-            describe_domain(&domain)
-        ));
+        return Err(OffMapError::Outside {
+            x: pose.x,
+            y: pose.y,
+            domain,
+        });
     }
     match planner.settle(pose) {
-        Err(SettleError::OffTerrain { wheel, source }) => Err(format!(
-            "with the rover at ({:.3}, {:.3}) m, yaw {:.3} rad (world frame), wheel {wheel} is off the terrain ({source}); move it inward or extend the map",
-            pose.x, pose.y, pose.yaw
-        )),
+        Err(SettleError::OffTerrain { wheel, source }) => Err(OffMapError::Wheel {
+            x: pose.x,
+            y: pose.y,
+            yaw: pose.yaw,
+            wheel,
+            terrain: source,
+        }),
         _ => Ok(()),
     }
 }
@@ -549,12 +543,12 @@ impl PlanReport {
         let (hazards, hazards_error) = match run.hazards() {
             None => (None, None),
             Some(Ok(h)) => (Some(HazardsReport::new(&h, o.reject_hazards)), None),
-            Some(Err(e)) => (None, Some(e.to_string())),
+            Some(Err(e)) => (None, Some(roughtraj::error_report(&e))),
         };
         Self {
             scenario: run.source.display().to_string(),
             converged: run.converged(),
-            failure: run.failure.clone(),
+            failure: run.failure.as_ref().map(|f| roughtraj::error_report(f)),
             solve: StageReport::new(&s.stage),
             flat_solve: StageReport::new(&s.flat),
             terminal_error: component_errors(s.error(), &o.constraints, &o.tolerances),
@@ -568,7 +562,10 @@ impl PlanReport {
                 arc_length_m: m.trajectory.arc_length(),
                 error: m.error,
             }),
-            flat_miss_error: s.flat_miss_error.clone(),
+            flat_miss_error: s
+                .flat_miss_error
+                .as_ref()
+                .map(|e| roughtraj::error_report(e)),
             integration_error: s.integration,
             integration_warning: s.integration.is_some_and(|e| !e.within_tolerance),
             start: run.start_pose().into(),
@@ -870,11 +867,11 @@ pub fn run(args: &PlanArgs, limits: &ReadLimits) -> Result<(), CliError> {
     if let Some(v) = &args.view {
         crate::view::write_plan_view(&run, v)?;
     }
-    match &run.failure {
+    match run.failure {
         None => Ok(()),
-        Some(message) => Err(CliError::NotConverged {
+        Some(failure) => Err(CliError::NotConverged {
             path: args.scenario.clone(),
-            message: message.clone(),
+            source: Box::new(failure),
         }),
     }
 }
@@ -922,7 +919,7 @@ mod tests {
             ..HazardLimits::default()
         };
         let run = crater_run(limits, true);
-        let message = run.failure.clone().expect("the plan is refused");
+        let message = roughtraj::error_report(run.failure.as_ref().expect("the plan is refused"));
         // The first sample beyond the limit, from the trajectory itself.
         let samples = &run.solution.trajectory.samples;
         let first = samples.iter().position(|s| s.pitch.abs() > 0.2).unwrap();

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use roughtraj::forward::wrap_angle;
-use roughtraj::suspension::{Configuration, ContactModel, PlanarPose, Settler};
+use roughtraj::suspension::{Configuration, ContactModel, PlanarPose, SettleError, Settler};
 use roughtraj::terrain::io::limits::{open_bounded, read_to_string_bounded};
 use roughtraj::terrain::{
     Domain, GridTerrain, Interpolation, Num, ReadLimits, Terrain, TerrainSpec, read_grid_file_with,
@@ -15,7 +15,7 @@ use roughtraj::{SharedSuspension, Vehicle};
 use crate::CliError;
 use crate::cli::{ContactArg, InterpolationArg, SettleArgs};
 use crate::output::{self, Inputs, PendingFile};
-use crate::plan::{describe_domain, extension};
+use crate::plan::extension;
 use crate::table::contact_columns;
 
 /// Poses closer than this to the previous settled pose are warm-started from it, m.
@@ -256,7 +256,29 @@ fn no_poses(path: &Path) -> CliError {
 }
 
 /// The outcome of settling one pose.
-pub type SettleOutcome = Result<Configuration, String>;
+pub type SettleOutcome = Result<Configuration, PoseFailure>;
+
+/// Why one pose of a batch could not be settled (the table's `error` column is its
+/// [`roughtraj::error_report`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PoseFailure {
+    /// The pose is outside the terrain's domain.
+    #[error("pose ({}, {}) m is off the map, which covers {domain}", Num(*x), Num(*y))]
+    OffMap {
+        /// World x, m.
+        x: f64,
+        /// World y, m.
+        y: f64,
+        /// The terrain's domain.
+        domain: Domain,
+    },
+    /// The suspension solver failed.
+    #[error(transparent)]
+    Settle(#[from] SettleError),
+    /// The solver panicked (a bug; the batch goes on with the other poses).
+    #[error("internal error (please report it): the solver panicked: {0}")]
+    Panicked(String),
+}
 
 /// Settles poses one after another, warm-starting a pose close to the previous settled one (see
 /// [`WARM_START_DISTANCE_M`]); holds only that previous configuration.
@@ -285,12 +307,11 @@ impl<'a> Batch<'a> {
             ..pose
         };
         if !self.domain.contains(p.x, p.y) {
-            return Err(format!(
-                "pose ({}, {}) m is off the map, which covers {}",
-                Num(p.x),
-                Num(p.y),
-                describe_domain(&self.domain)
-            ));
+            return Err(PoseFailure::OffMap {
+                x: p.x,
+                y: p.y,
+                domain: self.domain,
+            });
         }
         let seed = self.previous.filter(|c| {
             let q = c.pose();
@@ -306,7 +327,7 @@ impl<'a> Batch<'a> {
                 self.previous = Some(c);
                 Ok(c)
             }
-            Err(e) => Err(e.to_string()),
+            Err(e) => Err(PoseFailure::Settle(e)),
         }
     }
 }
@@ -361,10 +382,10 @@ pub fn table_row(
             record.push(c.max_residual.to_string());
             record.push(String::new());
         }
-        Err(message) => {
+        Err(e) => {
             let numbers = 3 + joints + 3 * wheels + 2;
             record.extend(std::iter::repeat_n(String::new(), numbers));
-            record.push(message.clone());
+            record.push(roughtraj::error_report(e));
         }
     }
 }
@@ -424,13 +445,14 @@ fn stream<W: Write>(
     while let Some(row) = reader.next_pose()? {
         let outcome = batch.settle(row.pose);
         failures.total += 1;
-        if let Err(message) = &outcome {
+        if let Err(e) = &outcome {
+            let message = roughtraj::error_report(e);
             failures.failed += 1;
             if failures.first.is_none() {
                 failures.first = Some((row.line, message.clone()));
             }
             if failures.shown.len() < SHOWN {
-                failures.shown.push((row.line, message.clone()));
+                failures.shown.push((row.line, message));
             }
         }
         table_row(joints.len(), wheels.len(), &row, &outcome, &mut record);

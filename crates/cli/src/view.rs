@@ -355,7 +355,7 @@ pub fn run(args: &ViewArgs) -> Result<(), CliError> {
             .build(base)
             .map_err(|e| CliError::InvalidScenario {
                 path: scenario_path.clone(),
-                message: e.to_string(),
+                message: roughtraj::error_report(&e),
             })?;
     let model = vehicle_model(&scenario.vehicle, base, &scenario_path)?;
     let rover = rover_of(&model);
@@ -541,7 +541,7 @@ fn lattice_terrain(
     for base in &bases {
         match spec.build(base) {
             Ok(t) => return Ok(t),
-            Err(e) => last = e.to_string(),
+            Err(e) => last = roughtraj::error_report(&e),
         }
     }
     Err(CliError::Terrain {

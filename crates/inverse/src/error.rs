@@ -1,7 +1,9 @@
 //! Why trajectory generation failed.
 
 use roughtraj_forward::ForwardError;
-use roughtraj_newton::Termination;
+use roughtraj_newton::{SolveError, Termination};
+
+use crate::planar::PlanarError;
 
 use crate::{IntegrationEstimate, Solution};
 
@@ -51,20 +53,41 @@ pub enum InverseError {
     #[error("no terminal component is constrained; constrain at least one of x, y, yaw, omega, v")]
     NothingConstrained,
     /// The forward model failed at the initial point of a solve (e.g. the guess leaves the map).
-    #[error("the {stage} solve could not start: {source}")]
+    #[error("the {stage} solve could not start")]
     Start {
         /// Which solve.
         stage: StageKind,
         /// The forward model's error.
+        #[source]
         source: Box<ForwardError>,
     },
-    /// The Newton solver rejected its set-up.
-    #[error("the {stage} Newton solver could not run: {message}")]
+    /// The Newton solver could not run the solve on the forward model: its options do not fit
+    /// the problem, or a Jacobian could not be evaluated.
+    #[error("the {stage} Newton solver could not run")]
     Solver {
         /// Which solve.
         stage: StageKind,
-        /// The solver's message.
-        message: String,
+        /// The solver's error.
+        #[source]
+        source: Box<SolveError<ForwardError>>,
+    },
+    /// The Newton solver could not run the flat solve on the closed-form flat model
+    /// ([`FlatModel::ClosedForm`](crate::FlatModel::ClosedForm)).
+    #[error("the flat Newton solver could not run on the closed-form flat model")]
+    FlatModelSolver {
+        /// The solver's error.
+        #[source]
+        source: Box<SolveError<PlanarError>>,
+    },
+    /// The solve ran, but its final controls could not be simulated again to record the
+    /// returned trajectory (or, for a failed flat solve, the best iterate's).
+    #[error("the {stage} solve's final controls could not be simulated")]
+    FinalSimulation {
+        /// Which solve.
+        stage: StageKind,
+        /// The forward model's error.
+        #[source]
+        source: Box<ForwardError>,
     },
     /// The solution converged in the forward model, but the model's integration error is
     /// estimated above the tolerances (raised only with
@@ -80,10 +103,11 @@ pub enum InverseError {
         solution: Box<Solution>,
     },
     /// The closed-form flat model could not evaluate the flat solve's initial point.
-    #[error("the flat solve could not start on the closed-form flat model: {source}")]
+    #[error("the flat solve could not start on the closed-form flat model")]
     FlatModel {
         /// The model's error.
-        source: crate::planar::PlanarError,
+        #[source]
+        source: PlanarError,
     },
     /// The solve ran but did not converge: the best iterate is attached.
     #[error(

@@ -16,8 +16,8 @@ use crate::planar::FlatModel;
 use crate::problem::KnownEvaluation;
 use crate::stage::{KnownStart, StageConfig, newton_stage};
 use crate::{
-    FlatMiss, GeneratorOptions, IntegrationEstimate, InverseError, JacobianStrategy, Solution,
-    SpeedFreedom, Stage, StageKind, observed_order,
+    FlatMiss, FlatMissError, GeneratorOptions, IntegrationEstimate, InverseError, JacobianStrategy,
+    Solution, SpeedFreedom, Stage, StageKind, observed_order,
 };
 
 /// The hint for a failed forward plan to a goal behind the start: a cubic yaw-rate profile
@@ -268,7 +268,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             let trajectory = self
                 .flat
                 .simulate_trajectory(&Plane::FLAT, start, &flat.controls, None)
-                .map_err(|source| InverseError::Start {
+                .map_err(|source| InverseError::FinalSimulation {
                     stage: StageKind::Flat,
                     source: Box::new(source),
                 })?;
@@ -278,7 +278,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 stage: flat.clone(),
                 flat,
                 flat_miss: None,
-                flat_miss_error: Some("the flat solve did not converge".to_string()),
+                flat_miss_error: Some(FlatMissError::FlatNotConverged),
                 trajectory,
                 integration: None,
             };
@@ -311,7 +311,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         let (flat_miss, flat_miss_error, drive_jacobian) =
             match self.drive(terrain, start, goal, &controls) {
                 Ok((m, j)) => (Some(m), None, j),
-                Err(e) => (None, Some(e.to_string()), None),
+                Err(e) => (None, Some(FlatMissError::Drive(e)), None),
             };
         let (stage, trajectory) = if o.flat_only {
             let mut s = flat.clone();
@@ -370,7 +370,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             None => self
                 .full
                 .simulate_trajectory(terrain, start, &stage.controls, None)
-                .map_err(|source| InverseError::Start {
+                .map_err(|source| InverseError::FinalSimulation {
                     stage: StageKind::Full,
                     source: Box::new(source),
                 })?,

@@ -60,7 +60,7 @@ use roughtraj_newton::{
 
 use crate::goal::{Component, Goal, TerminalError, Tolerances};
 use crate::problem::MAX_CONSTRAINTS;
-use crate::{InverseError, IterationSummary, Stage, StageKind};
+use crate::{InverseError, IterationSummary, Stage};
 
 /// The model the flat (2D) stage solves on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -102,7 +102,7 @@ impl Default for Quadrature {
 #[derive(Debug, thiserror::Error)]
 pub enum PlanarError {
     /// The controls rejected the parameters (non-finite, wrong count, duration not positive).
-    #[error("the controls rejected the parameters: {0}")]
+    #[error("the controls rejected the parameters")]
     Controls(#[from] ForwardError),
     /// The heading turns so fast that even the largest panel count leaves the error bound above
     /// the tolerance.
@@ -782,9 +782,8 @@ pub(crate) fn solve_flat_stage(
     let xy = IterationSummary::position_indices(components);
     let mut history: Vec<IterationSummary> = Vec::with_capacity(8);
     let observer = |r: &IterationRecord<'_>| history.push(IterationSummary::of(r, xy));
-    let solver_error = |e: roughtraj_newton::OptionsError| InverseError::Solver {
-        stage: StageKind::Flat,
-        message: e.to_string(),
+    let solver_error = |e: roughtraj_newton::OptionsError| InverseError::FlatModelSolver {
+        source: Box::new(e.into()),
     };
     let mut p = [0.0; MAX_PARAMS];
     p[..n].copy_from_slice(controls.params());
@@ -805,9 +804,8 @@ pub(crate) fn solve_flat_stage(
             return Err(InverseError::FlatModel { source });
         }
         Err(e) => {
-            return Err(InverseError::Solver {
-                stage: StageKind::Flat,
-                message: e.to_string(),
+            return Err(InverseError::FlatModelSolver {
+                source: Box::new(e),
             });
         }
     };

@@ -1,7 +1,7 @@
 //! What a solve returns: the stages' reports, the 2D miss, the integration-error estimate and
 //! the solution.
 
-use roughtraj_forward::{Integrator, PolynomialControls, Trajectory};
+use roughtraj_forward::{ForwardError, Integrator, PolynomialControls, Trajectory};
 use roughtraj_newton::{IterationRecord, Termination};
 
 use crate::goal::{Component, TerminalError};
@@ -84,6 +84,19 @@ pub struct FlatMiss {
     pub trajectory: Trajectory,
 }
 
+/// Why the flat (2D) solution was not driven over the real terrain ([`Solution::flat_miss`] is
+/// None).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FlatMissError {
+    /// The flat solve did not converge close enough to seed the 3D solve, so its answer was not
+    /// driven.
+    #[error("the flat solve did not converge")]
+    FlatNotConverged,
+    /// The drive failed (e.g. it left the map): the forward model's error.
+    #[error(transparent)]
+    Drive(ForwardError),
+}
+
 /// How far the forward model's terminal posture lies from the continuous-time model's, for the
 /// solution's controls: the discretisation error that the terminal error does not show.
 ///
@@ -114,8 +127,8 @@ pub struct Solution {
     /// The 2D solution driven over the real terrain with the full model (None when that
     /// motion fails, e.g. leaves the map; see `flat_miss_error`).
     pub flat_miss: Option<FlatMiss>,
-    /// Why the 2D solution could not be driven on the terrain, if it could not.
-    pub flat_miss_error: Option<String>,
+    /// Why the 2D solution was not driven on the terrain, if it was not.
+    pub flat_miss_error: Option<FlatMissError>,
     /// The 3D solve (a copy of the flat stage when `flat_only`).
     pub stage: Stage,
     /// The full trajectory of the final controls on the real terrain.

@@ -102,7 +102,7 @@ pub(crate) fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized
     let mut solver =
         roughtraj_newton::Solver::new(n, m, options).map_err(|e| InverseError::Solver {
             stage,
-            message: e.to_string(),
+            source: Box::new(e.into()),
         })?;
     let report = solver.solve_observed(&mut problem, &mut p, &mut observer);
     let report = match report {
@@ -116,7 +116,7 @@ pub(crate) fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized
         Err(e) => {
             return Err(InverseError::Solver {
                 stage,
-                message: e.to_string(),
+                source: Box::new(e),
             });
         }
     };
@@ -125,11 +125,11 @@ pub(crate) fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized
     let mut controls = problem.controls;
     controls
         .set_params(&p)
-        .map_err(|source| InverseError::Start {
+        .map_err(|source| InverseError::FinalSimulation {
             stage,
             source: Box::new(source),
         })?;
-    let to_error = |source| InverseError::Start {
+    let to_error = |source| InverseError::FinalSimulation {
         stage,
         source: Box::new(source),
     };
@@ -164,10 +164,9 @@ pub(crate) fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized
                 .sim
                 .simulate_trajectory(terrain, start, &controls, None)
                 .map_err(to_error)?;
-            let end = t.terminal().copied().ok_or(InverseError::Solver {
-                stage,
-                message: "the final simulation recorded no samples".to_string(),
-            })?;
+            let end = *t
+                .terminal()
+                .expect("invariant: a simulated trajectory records at least its start sample");
             (end, Some(t))
         }
         None => {

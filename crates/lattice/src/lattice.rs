@@ -224,7 +224,7 @@ impl LatticeProblem {
         let vehicle = spec
             .vehicle
             .build_in(base_dir)
-            .map_err(|e| LatticeError::invalid("vehicle", e.to_string()))?;
+            .map_err(|e| LatticeError::invalid("vehicle", roughtraj::error_report(&e)))?;
         let res = spec.grid.resolution_m;
         // The flat lattice's model: the vehicle's actuation on flat ground, RK4 with steps of at
         // most a quarter cell (poses are resampled from its samples).
@@ -240,7 +240,7 @@ impl LatticeProblem {
             check_options,
             spec.solver.clone(),
         )
-        .map_err(|e| LatticeError::invalid("solver", e.to_string()))?;
+        .map_err(|e| LatticeError::invalid("solver", roughtraj::error_report(&e)))?;
         let default_steer = match &spec.vehicle.actuation {
             Some(a) if a.steer_limit_rad < std::f64::consts::FRAC_PI_2 => a.steer_limit_rad,
             _ => std::f64::consts::FRAC_PI_3,
@@ -451,7 +451,7 @@ impl LatticeProblem {
             self.vehicle.actuation.clone(),
             self.check_options,
         )
-        .map_err(|e| LatticeError::invalid("vehicle.simulation", e.to_string()))
+        .map_err(|e| LatticeError::invalid("vehicle.simulation", roughtraj::error_report(&e)))
     }
 
     /// Assembles the lattice from the results of every flat job (from one run or merged shards):
@@ -576,7 +576,7 @@ impl LatticeProblem {
                             .map_err(|e| LatticeError::SymmetryCheck {
                                 heading: h,
                                 end,
-                                message: format!("re-simulation failed: {e}"),
+                                message: format!("re-simulation failed: {}", roughtraj::error_report(&e)),
                             })?;
                         let dev = image_deviation(&s.trajectory, &traj, a.symmetry);
                         deviation = deviation.max(dev);
@@ -704,12 +704,20 @@ impl LatticeProblem {
                 message,
             };
             let controls = p.controls.reversed();
-            let c = controls
-                .controls()
-                .map_err(|e| fail(format!("reverse controls are invalid: {e}")))?;
+            let c = controls.controls().map_err(|e| {
+                fail(format!(
+                    "reverse controls are invalid: {}",
+                    roughtraj::error_report(&e)
+                ))
+            })?;
             let traj = sim
                 .simulate_trajectory(&Plane::FLAT, &start, &c, None)
-                .map_err(|e| fail(format!("reverse re-simulation failed: {e}")))?;
+                .map_err(|e| {
+                    fail(format!(
+                        "reverse re-simulation failed: {}",
+                        roughtraj::error_report(&e)
+                    ))
+                })?;
             let dev = reflection_deviation(motion, &traj);
             deviation = deviation.max(dev);
             if dev > MIRROR_TOLERANCE {

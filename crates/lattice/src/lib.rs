@@ -141,7 +141,7 @@ pub enum LatticeError {
         reason: String,
     },
     /// The terrain could not be built.
-    #[error("terrain: {0}")]
+    #[error("terrain")]
     Terrain(#[source] roughtraj::terrain::TerrainBuildError),
     /// A heading ended up without primitives (planners need at least one per heading).
     #[error(

@@ -176,7 +176,7 @@ impl LatticeProblem {
             vehicle.simulation,
             self.spec().solver.clone(),
         )
-        .map_err(|e| LatticeError::invalid("solver", e.to_string()))?;
+        .map_err(|e| LatticeError::invalid("solver", roughtraj::error_report(&e)))?;
         let jobs = self.terrain_jobs(lattice);
         let selected = shard.select(jobs.len());
         let res = self.spec().grid.resolution_m;
@@ -271,9 +271,13 @@ impl LatticeProblem {
             Err(InverseError::Start { source, .. })
                 if matches!(*source, ForwardError::LeftTerrain { .. }) =>
             {
-                (None, TerrainStatus::OffMap, source.to_string())
+                (
+                    None,
+                    TerrainStatus::OffMap,
+                    roughtraj::error_report(&source),
+                )
             }
-            Err(e) => (None, TerrainStatus::Failed, e.to_string()),
+            Err(e) => (None, TerrainStatus::Failed, roughtraj::error_report(&e)),
         };
         row.status = status;
         row.reason = reason;

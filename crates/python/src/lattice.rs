@@ -18,6 +18,11 @@ fn lattice_error(e: impl std::fmt::Display) -> PyErr {
     LatticeError::new_err(e.to_string())
 }
 
+/// A `LatticeError` exception for a lattice error, its chain of causes walked.
+fn lattice_failure(e: roughtraj_lattice::LatticeError) -> PyErr {
+    LatticeError::new_err(roughtraj::error_report(&e))
+}
+
 /// Runs `f` outside the GIL on `threads` rayon threads (None = one per core), catching a panic.
 fn detached<R: Send>(
     py: Python<'_>,
@@ -33,7 +38,7 @@ fn detached<R: Send>(
         // The lattice error crosses threads as its message (it is what Python shows).
         let run = || {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                f().map_err(|e| e.to_string())
+                f().map_err(|e| roughtraj::error_report(&e))
             }))
             .map_err(|_| {
                 "internal error (please report it): the lattice solver panicked".to_string()
@@ -111,23 +116,23 @@ impl PyLatticeProblem {
     #[pyo3(signature = (spec, base_dir = None))]
     fn from_spec(spec: &Bound<'_, PyAny>, base_dir: Option<PathBuf>) -> PyResult<Self> {
         let spec: LatticeSpec = from_py(spec, "lattice spec")?;
-        spec.validate().map_err(lattice_error)?;
+        spec.validate().map_err(lattice_failure)?;
         let base_dir = base_dir.unwrap_or_else(|| PathBuf::from("."));
         let base_dir = std::path::absolute(&base_dir).unwrap_or(base_dir);
-        let problem = LatticeProblem::new(spec, &base_dir).map_err(lattice_error)?;
+        let problem = LatticeProblem::new(spec, &base_dir).map_err(lattice_failure)?;
         Ok(Self { problem, base_dir })
     }
 
     /// A problem from a `.toml` or `.json` spec file (paths in it relative to the file).
     #[staticmethod]
     fn from_file(path: PathBuf) -> PyResult<Self> {
-        let spec = LatticeSpec::from_path(&path).map_err(lattice_error)?;
+        let spec = LatticeSpec::from_path(&path).map_err(lattice_failure)?;
         let base_dir = path
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from("."));
         let base_dir = std::path::absolute(&base_dir).unwrap_or(base_dir);
-        let problem = LatticeProblem::new(spec, &base_dir).map_err(lattice_error)?;
+        let problem = LatticeProblem::new(spec, &base_dir).map_err(lattice_failure)?;
         Ok(Self { problem, base_dir })
     }
 

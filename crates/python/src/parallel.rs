@@ -6,20 +6,43 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use rayon::prelude::*;
 
+/// A panic caught in one batch item (a bug): the item reports an internal error, the rest go on.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("internal error (please report it): the solver panicked: {0}")]
+pub struct Panicked(pub String);
+
+/// Why a batch could not run at all.
+#[derive(Debug, thiserror::Error)]
+pub enum PoolError {
+    /// `threads = 0`.
+    #[error("`threads` must be at least 1 (or None for one per core)")]
+    ZeroThreads,
+    /// The thread pool could not be built.
+    #[error("cannot start {threads} threads")]
+    Build {
+        /// Threads asked for.
+        threads: usize,
+        /// rayon's error.
+        #[source]
+        source: rayon::ThreadPoolBuildError,
+    },
+}
+
 /// Maps `f` over `items` in parallel, each rayon worker with its own clone of `state` (solvers
 /// carry scratch space). `threads`: None = rayon's global pool (one thread per core), Some(n) =
 /// a pool of n threads for this call. Results are in input order.
-pub fn map_items<I, S, R, F>(
+pub fn map_items<I, S, R, E, F>(
     items: &[I],
     threads: Option<usize>,
     state: &S,
     f: F,
-) -> Result<Vec<Result<R, String>>, String>
+) -> Result<Vec<Result<R, E>>, PoolError>
 where
     I: Sync,
     S: Clone + Send + Sync,
     R: Send,
-    F: Fn(&mut S, &I) -> Result<R, String> + Sync + Send,
+    E: From<Panicked> + Send,
+    F: Fn(&mut S, &I) -> Result<R, E> + Sync + Send,
 {
     let run = || {
         items
@@ -36,9 +59,7 @@ where
                             .map(|s| (*s).to_string())
                             .or_else(|| payload.downcast_ref::<String>().cloned())
                             .unwrap_or_default();
-                        Err(format!(
-                            "internal error (please report it): the solver panicked: {text}"
-                        ))
+                        Err(Panicked(text).into())
                     }
                 },
             )
@@ -46,12 +67,12 @@ where
     };
     match threads {
         None => Ok(run()),
-        Some(0) => Err("`threads` must be at least 1 (or None for one per core)".to_string()),
+        Some(0) => Err(PoolError::ZeroThreads),
         Some(n) => {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build()
-                .map_err(|e| format!("cannot start {n} threads: {e}"))?;
+                .map_err(|source| PoolError::Build { threads: n, source })?;
             Ok(pool.install(run))
         }
     }

@@ -12,38 +12,86 @@ use roughtraj::hazards::{self, HazardMeasure};
 use roughtraj::inverse::{Component, GeneratorOptions, Goal, InverseError};
 use roughtraj::suspension::{PlanarPose, SettleError};
 use roughtraj::terrain::TerrainSpec;
+use roughtraj::terrain::{Domain, TerrainError};
 use roughtraj::{Scenario, Start};
-use roughtraj_cli::plan::{PlanReport, PlanRun, describe_domain};
+use roughtraj_cli::error::PlanFailure;
+use roughtraj_cli::plan::{PlanReport, PlanRun, best_iterate};
 use roughtraj_cli::table;
 
 use crate::convert::{
     from_py, input_error, plan_error, real_array, require_finite, to_py, vec_to_numpy,
 };
 use crate::errors::{HazardError, NotConvergedError};
-use crate::parallel::map_items;
+use crate::parallel::{Panicked, map_items};
 use crate::terrain::{PyTerrain, Recipe};
 use crate::vehicle::PyVehicle;
 
 /// Why one plan failed before it produced a trajectory.
-#[derive(Debug, Clone)]
+#[derive(Debug, thiserror::Error)]
 enum Failure {
+    /// The start or goal pose is not finite: `RoughtrajInputError`.
+    #[error("the {field} pose is not finite; give finite numbers")]
+    NotFinite {
+        /// `start` or `goal`.
+        field: &'static str,
+    },
+    /// The start or goal is outside the terrain: `RoughtrajPlanError`.
+    #[error(
+        "the {field} ({x:.3}, {y:.3}) m (world frame) is outside the terrain, which covers {domain}; move it or extend the map"
+    )]
+    Outside {
+        /// `start` or `goal`.
+        field: &'static str,
+        /// World x, m.
+        x: f64,
+        /// World y, m.
+        y: f64,
+        /// The terrain's domain.
+        domain: Domain,
+    },
+    /// A wheel of the rover standing at the start or goal is off the terrain (the terrain's
+    /// error is part of the sentence): `RoughtrajPlanError`.
+    #[error(
+        "with the rover at the {field} ({x:.3}, {y:.3}) m, yaw {yaw:.3} rad, wheel {wheel} is off the terrain ({terrain}); move it inward or extend the map"
+    )]
+    Wheel {
+        /// `start` or `goal`.
+        field: &'static str,
+        /// World x, m.
+        x: f64,
+        /// World y, m.
+        y: f64,
+        /// Heading, rad.
+        yaw: f64,
+        /// The wheel.
+        wheel: &'static str,
+        /// The terrain's error there.
+        terrain: TerrainError,
+    },
     /// Bad input (non-finite, invalid option): `RoughtrajInputError`.
-    Input(String),
-    /// Could not plan (off the map, no guess, forward model failed): `RoughtrajPlanError`.
-    Plan(String),
+    #[error(transparent)]
+    Input(InverseError),
+    /// Could not plan (no guess, forward model failed): `RoughtrajPlanError`.
+    #[error(transparent)]
+    Plan(InverseError),
+    /// A batch item's solver panicked: `RoughtrajPlanError`.
+    #[error(transparent)]
+    Panicked(#[from] Panicked),
+    /// The single plan's solver panicked: `RoughtrajPlanError`.
+    #[error("internal error (please report it): the solver panicked")]
+    PlanPanicked,
 }
 
 impl Failure {
-    fn message(&self) -> &str {
-        match self {
-            Failure::Input(m) | Failure::Plan(m) => m,
-        }
+    /// The message Python shows: the error's chain walked.
+    fn message(&self) -> String {
+        roughtraj::error_report(self)
     }
 
     fn into_err(self) -> PyErr {
         match self {
-            Failure::Input(m) => input_error(m),
-            Failure::Plan(m) => plan_error(m),
+            Failure::NotFinite { .. } | Failure::Input(_) => input_error(self.message()),
+            _ => plan_error(self.message()),
         }
     }
 }
@@ -85,9 +133,7 @@ impl Solved {
             match &evaluated {
                 None => {}
                 Some(Err(e)) => {
-                    run.failure = Some(format!(
-                        "the hazards of the plan cannot be evaluated ({e}), and `reject_hazards` refuses a plan it cannot check"
-                    ));
+                    run.failure = Some(PlanFailure::HazardsUnknown(*e));
                     rejection = Some(Rejection::default());
                 }
                 Some(Ok(report)) => {
@@ -95,7 +141,6 @@ impl Solved {
                         && let Err(r) =
                             hazards::reject_violations(run.solution.clone(), report.clone())
                     {
-                        run.failure = Some(r.to_string());
                         rejection = Some(Rejection {
                             sample: Some(r.sample),
                             t_s: Some(r.t_s),
@@ -105,6 +150,7 @@ impl Solved {
                             value: Some(r.value),
                             limit: Some(r.limit),
                         });
+                        run.failure = Some(PlanFailure::Hazards(r));
                     }
                 }
             }
@@ -171,16 +217,17 @@ impl Worker {
         let elapsed = started.elapsed();
         let (solution, failure) = match result {
             Ok(s) => (s, None),
-            Err(e) => {
-                let message = e.to_string();
-                match e {
-                    InverseError::NotConverged { best, .. } => (*best, Some(message)),
-                    InverseError::NonFinite { .. } | InverseError::InvalidOption { .. } => {
-                        return Err(Failure::Input(message));
-                    }
-                    _ => return Err(Failure::Plan(message)),
-                }
+            Err(error @ InverseError::NotConverged { .. }) => {
+                let best = best_iterate(&error)
+                    .expect("invariant: a NotConverged error carries its best iterate")
+                    .clone();
+                let written = None;
+                (best, Some(PlanFailure::Solve { error, written }))
             }
+            Err(e @ (InverseError::NonFinite { .. } | InverseError::InvalidOption { .. })) => {
+                return Err(Failure::Input(e));
+            }
+            Err(e) => return Err(Failure::Plan(e)),
         };
         Ok(Solved::new(PlanRun {
             source: PathBuf::from("<python>"),
@@ -199,26 +246,28 @@ impl Worker {
         }))
     }
 
-    fn check_on_map(&mut self, field: &str, pose: PlanarPose) -> Result<(), Failure> {
+    fn check_on_map(&mut self, field: &'static str, pose: PlanarPose) -> Result<(), Failure> {
         if !(pose.x.is_finite() && pose.y.is_finite() && pose.yaw.is_finite()) {
-            return Err(Failure::Input(format!(
-                "the {field} pose is not finite; give finite numbers"
-            )));
+            return Err(Failure::NotFinite { field });
         }
         let domain = self.planner.terrain().domain();
         if !domain.contains(pose.x, pose.y) {
-            return Err(Failure::Plan(format!(
-                "the {field} ({:.3}, {:.3}) m (world frame) is outside the terrain, which covers {}; move it or extend the map",
-                pose.x,
-                pose.y,
-                describe_domain(&domain)
-            )));
+            return Err(Failure::Outside {
+                field,
+                x: pose.x,
+                y: pose.y,
+                domain,
+            });
         }
         if let Err(SettleError::OffTerrain { wheel, source }) = self.planner.settle(pose) {
-            return Err(Failure::Plan(format!(
-                "with the rover at the {field} ({:.3}, {:.3}) m, yaw {:.3} rad, wheel {wheel} is off the terrain ({source}); move it inward or extend the map",
-                pose.x, pose.y, pose.yaw
-            )));
+            return Err(Failure::Wheel {
+                field,
+                x: pose.x,
+                y: pose.y,
+                yaw: pose.yaw,
+                wheel,
+                terrain: source,
+            });
         }
         Ok(())
     }
@@ -374,7 +423,10 @@ impl PyPlan {
     /// The generator's message when the solve did not converge (None otherwise).
     #[getter]
     fn failure(&self) -> Option<String> {
-        self.run.failure.clone()
+        self.run
+            .failure
+            .as_ref()
+            .map(|f| roughtraj::error_report(f))
     }
 
     /// Trajectory samples: a dict of 1-D float64 arrays keyed by the CSV's column names
@@ -524,7 +576,7 @@ impl PyPlanner {
         let (t, v) = (terrain.get(), vehicle.get());
         let planner =
             roughtraj::Planner::new(t.terrain.clone(), v.vehicle.clone(), options.clone())
-                .map_err(|e| input_error(e.to_string()))?;
+                .map_err(|e| input_error(roughtraj::error_report(&e)))?;
         let spec = t.spec().cloned().unwrap_or_else(|| match &t.recipe {
             // Reports name the terrain by its spec; a file or array terrain is reported as a
             // grid (the report's numbers do not depend on it).
@@ -583,14 +635,15 @@ impl PyPlanner {
         let solved = py
             .detach(|| {
                 std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| worker.solve(&s, &g)))
-                    .unwrap_or_else(|_| {
-                        Err(Failure::Plan(
-                            "internal error (please report it): the solver panicked".to_string(),
-                        ))
-                    })
+                    .unwrap_or_else(|_| Err(Failure::PlanPanicked))
             })
             .map_err(Failure::into_err)?;
-        let Some(message) = solved.run.failure.clone() else {
+        let Some(message) = solved
+            .run
+            .failure
+            .as_ref()
+            .map(|f| roughtraj::error_report(f))
+        else {
             return Ok(PyPlan::new(solved));
         };
         match solved.rejection.clone() {
@@ -637,14 +690,8 @@ impl PyPlanner {
     ) -> PyResult<PyPlanBatch> {
         let items = problems(starts, goals, None)?;
         let outcomes = py
-            .detach(|| {
-                map_items(&items, threads, &self.worker, |w, (s, g)| {
-                    Ok(w.solve(s, g).map_err(|f| f.message().to_string()))
-                })
-            })
-            .map_err(input_error)?;
-        let outcomes: Vec<Result<Solved, String>> =
-            outcomes.into_iter().map(|r| r.and_then(|x| x)).collect();
+            .detach(|| map_items(&items, threads, &self.worker, |w, (s, g)| w.solve(s, g)))
+            .map_err(|e| input_error(roughtraj::error_report(&e)))?;
         PyPlanBatch::new(py, outcomes)
     }
 
@@ -734,7 +781,7 @@ pub struct PyPlanBatch {
 }
 
 impl PyPlanBatch {
-    fn new(py: Python<'_>, outcomes: Vec<Result<Solved, String>>) -> PyResult<Self> {
+    fn new(py: Python<'_>, outcomes: Vec<Result<Solved, Failure>>) -> PyResult<Self> {
         let n = outcomes.len();
         let names: Vec<String> = outcomes
             .iter()
@@ -774,7 +821,9 @@ impl PyPlanBatch {
                         ..
                     } = &solved;
                     batch.status.push(status);
-                    batch.errors.push(run.failure.clone());
+                    batch
+                        .errors
+                        .push(run.failure.as_ref().map(|f| roughtraj::error_report(f)));
                     for m in HazardMeasure::ALL {
                         let worst = hazards
                             .as_ref()
@@ -803,9 +852,9 @@ impl PyPlanBatch {
                     }
                     batch.plans.push(Some(Py::new(py, PyPlan::new(solved))?));
                 }
-                Err(message) => {
+                Err(failure) => {
                     batch.status.push("error");
-                    batch.errors.push(Some(message));
+                    batch.errors.push(Some(failure.message()));
                     batch.iterations.push(-1);
                     batch.violations.push(-1);
                     for v in [
@@ -983,7 +1032,8 @@ impl PyScenario {
     /// Reads a `.toml` or `.json` scenario (grid paths relative to the file).
     #[staticmethod]
     fn from_file(path: PathBuf) -> PyResult<Self> {
-        let scenario = Scenario::from_path(&path).map_err(|e| input_error(e.to_string()))?;
+        let scenario =
+            Scenario::from_path(&path).map_err(|e| input_error(roughtraj::error_report(&e)))?;
         let base_dir = path
             .parent()
             .map(Path::to_path_buf)

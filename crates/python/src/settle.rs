@@ -5,12 +5,11 @@ use std::path::PathBuf;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use roughtraj::suspension::PlanarPose;
-use roughtraj_cli::plan::describe_domain;
-use roughtraj_cli::settle::{PoseRow, SettleOutcome, write_table};
+use roughtraj_cli::settle::{PoseFailure, PoseRow, SettleOutcome, write_table};
 use roughtraj_cli::table::contact_columns;
 
 use crate::convert::{input_error, real_array, require_finite, vec_to_numpy};
-use crate::parallel::map_items;
+use crate::parallel::{Panicked, map_items};
 use crate::terrain::PyTerrain;
 use crate::vehicle::PyVehicle;
 
@@ -90,7 +89,7 @@ impl PySettleBatch {
     fn errors(&self) -> Vec<Option<String>> {
         self.outcomes
             .iter()
-            .map(|o| o.as_ref().err().cloned())
+            .map(|o| o.as_ref().err().map(|e| roughtraj::error_report(e)))
             .collect()
     }
 
@@ -191,22 +190,27 @@ pub fn settle(
         .detach(|| {
             map_items(&poses, threads, &settler, |s, p| {
                 if !domain.contains(p.x, p.y) {
-                    return Err(format!(
-                        "pose ({}, {}) m is off the map, which covers {}",
-                        p.x,
-                        p.y,
-                        describe_domain(&domain)
-                    ));
+                    return Err(PoseFailure::OffMap {
+                        x: p.x,
+                        y: p.y,
+                        domain,
+                    });
                 }
                 s.settle(terrain.as_ref(), *p, None, &[])
-                    .map_err(|e| e.to_string())
+                    .map_err(PoseFailure::Settle)
             })
         })
-        .map_err(input_error)?;
+        .map_err(|e| input_error(roughtraj::error_report(&e)))?;
     Ok(PySettleBatch {
         joint_names: vehicle.suspension.joint_names().to_vec(),
         wheel_names: vehicle.suspension.wheel_names().to_vec(),
         poses,
         outcomes,
     })
+}
+
+impl From<Panicked> for PoseFailure {
+    fn from(p: Panicked) -> Self {
+        PoseFailure::Panicked(p.0)
+    }
 }

@@ -85,7 +85,7 @@ impl PyTerrain {
         let terrain: Arc<dyn Terrain> = match &recipe {
             Recipe::Spec { spec, base_dir } => spec
                 .build(base_dir)
-                .map_err(|e| input_error(e.to_string()))?,
+                .map_err(|e| input_error(roughtraj::error_report(&e)))?,
             Recipe::File {
                 path,
                 interpolation,
@@ -219,7 +219,7 @@ impl PyTerrain {
     fn height(&self, x: f64, y: f64) -> PyResult<f64> {
         self.terrain
             .height(x, y)
-            .map_err(|e| input_error(e.to_string()))
+            .map_err(|e| input_error(roughtraj::error_report(&e)))
     }
 
     /// Heights at many points: `xs`, `ys` arrays of one shape → an array of that shape (NaN where

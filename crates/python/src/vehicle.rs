@@ -28,7 +28,7 @@ impl PyVehicle {
     pub(crate) fn from_vehicle_spec(spec: VehicleSpec) -> PyResult<Self> {
         let vehicle = spec
             .build()
-            .map_err(|e| input_error(format!("vehicle: {e}")))?;
+            .map_err(|e| input_error(roughtraj::error_report(&e)))?;
         if let Err(e) = vehicle.simulation.validate() {
             return Err(input_error(format!("vehicle.simulation: {e}")));
         }
@@ -42,7 +42,7 @@ impl PyVehicle {
     fn replace_limits(&self, limits: HazardLimits) -> PyResult<Self> {
         limits
             .validate()
-            .map_err(|e| input_error(format!("limits: {e}")))?;
+            .map_err(|e| input_error(format!("limits: {}", roughtraj::error_report(&e))))?;
         let mut out = self.clone();
         out.vehicle.limits = limits;
         out.limits_override = Some(limits);

@@ -73,23 +73,52 @@ pub use roughtraj_suspension as suspension;
 pub use roughtraj_terrain as terrain;
 pub use roughtraj_vehicle as vehicles;
 
+/// The message of `error` followed by its chain of sources, `: `-separated: the whole story of
+/// a failure in one line, e.g. `the 3D solve could not start: the vehicle left the terrain at
+/// step 12, …: wheel 3 is off the terrain: (7.2, 1.0) is outside the domain …`.
+///
+/// The workspace's errors follow one convention: a variant's message says what failed in its own
+/// layer and does not repeat its cause, which is its [`source`](std::error::Error::source).
+/// Whoever shows an error to a person walks the chain, with this function (or anyhow's `{:#}`).
+/// A source whose text the message already contains (a foreign error that prints its own cause)
+/// is not repeated.
+///
+/// ```
+/// let e = roughtraj::Scenario::from_path(std::path::Path::new("no/such/file.toml")).unwrap_err();
+/// let report = roughtraj::error_report(&e);
+/// assert!(report.starts_with("cannot read scenario file no/such/file.toml: "));
+/// ```
+pub fn error_report(error: &(dyn std::error::Error + 'static)) -> String {
+    let mut message = error.to_string();
+    let mut next = error.source();
+    while let Some(source) = next {
+        let text = source.to_string();
+        if !message.contains(&text) {
+            message.push_str(": ");
+            message.push_str(&text);
+        }
+        next = source.source();
+    }
+    message
+}
+
 /// Why planning (or setting up a planner) failed.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
     /// The terrain could not be built.
-    #[error("terrain: {0}")]
+    #[error("the terrain could not be built")]
     Terrain(#[source] TerrainBuildError),
     /// The actuation settings are invalid.
-    #[error("vehicle actuation: {0}")]
+    #[error("the vehicle's actuation settings are invalid")]
     Actuation(#[source] ActuatorError),
     /// The vehicle (preset or file) could not be read or is invalid.
-    #[error("vehicle: {0}")]
+    #[error("the vehicle could not be read or is invalid")]
     Vehicle(#[source] roughtraj_vehicle::VehicleError),
     /// The generator failed (including non-convergence, with the best iterate).
     #[error(transparent)]
     Inverse(#[from] InverseError),
     /// The hazards of the solved trajectory could not be evaluated.
-    #[error("hazards of the planned trajectory: {0}")]
+    #[error("the hazards of the planned trajectory could not be evaluated")]
     Hazards(#[source] HazardError),
     /// The plan violates the vehicle's hazard limits and `[solver] reject_hazards` is set: the
     /// offending sample, measure, value and limit, with the solution.

@@ -119,7 +119,7 @@ pub enum TerrainSpec {
 #[derive(Debug, thiserror::Error)]
 pub enum TerrainBuildError {
     /// A parameter is out of range.
-    #[error("{at}: {source}")]
+    #[error("{at}")]
     InvalidParameter {
         /// Where in the spec, e.g. `terrain.terms[1]`.
         at: String,
@@ -128,7 +128,7 @@ pub enum TerrainBuildError {
         source: ParameterError,
     },
     /// A grid file could not be read.
-    #[error("{at}: cannot read grid {}: {source}", path.display())]
+    #[error("{at}: cannot read grid {}", path.display())]
     Grid {
         /// Where in the spec.
         at: String,

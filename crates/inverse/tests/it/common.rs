@@ -54,3 +54,15 @@ pub static CRATER_GOAL: std::sync::LazyLock<roughtraj_inverse::Goal> =
             omega: g.omega,
         }
     });
+
+/// `e` and its chain of sources, `: `-separated (what roughtraj's `error_report` prints).
+pub fn report(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut next = e.source();
+    while let Some(cause) = next {
+        text.push_str(": ");
+        text.push_str(&cause.to_string());
+        next = cause.source();
+    }
+    text
+}

@@ -227,5 +227,6 @@ fn a_seeded_flat_solve_starts_from_the_given_parameters() {
     let err = g
         .solve_flat_from(&start, &near, Some(&solved[..2]))
         .unwrap_err();
-    assert!(err.to_string().contains("parameter"), "{err}");
+    let err = crate::common::report(&err);
+    assert!(err.contains("parameter"), "{err}");
 }

@@ -1,6 +1,7 @@
 //! Integration tests of the roughtraj facade: scenarios, vehicles, the planner.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+mod errors;
 mod hazards;
 
 mod vehicles;
@@ -71,8 +72,8 @@ fn invalid_terrain_parameters_fail_when_the_planner_is_built() {
     let bad = CRATER_TOML.replace("radius = 4.5", "radius = -4.5");
     assert_ne!(bad, CRATER_TOML);
     let scenario = Scenario::from_toml_str(&bad, Path::new("bad.toml")).unwrap();
-    let err = scenario.planner(Path::new(".")).unwrap_err();
-    assert!(err.to_string().contains("radius"), "{err}");
+    let err = roughtraj::error_report(&scenario.planner(Path::new(".")).unwrap_err());
+    assert!(err.contains("radius"), "{err}");
 }
 
 #[test]

@@ -108,10 +108,7 @@ fn a_scenario_names_a_preset_or_a_file_not_both() {
     assert!(s.planner(&examples()).is_err());
     // A relative file is resolved against the scenario's directory, not the working directory.
     let s = Scenario::from_toml_str(&text, &path).unwrap();
-    let e = s
-        .planner(Path::new("/nonexistent"))
-        .unwrap_err()
-        .to_string();
+    let e = roughtraj::error_report(&s.planner(Path::new("/nonexistent")).unwrap_err());
     assert!(e.contains("/nonexistent/my-rover.toml"), "{e}");
     // An unknown preset lists the known ones.
     let bad = text.replace("file = \"my-rover.toml\"", "preset = \"rocky8\"");
@@ -135,7 +132,7 @@ fn settle_options_are_checked_when_the_scenario_is_read() {
     let dir = tempdir();
     let file = dir.join("bad-settle.toml");
     std::fs::write(&file, bad).unwrap();
-    let e = Scenario::from_path(&file).unwrap_err().to_string();
+    let e = roughtraj::error_report(&Scenario::from_path(&file).unwrap_err());
     assert!(e.contains("vehicle.settle.tolerance_m"), "{e}");
     std::fs::remove_file(&file).unwrap();
 }

@@ -21,7 +21,7 @@ use crate::grid::{Grid, GridError};
 #[derive(Debug, thiserror::Error)]
 pub enum GridIoError {
     /// An I/O failure (file missing, unreadable, disk full…).
-    #[error("I/O error{}: {source}", line.map(|l| format!(" at line {l}")).unwrap_or_default())]
+    #[error("I/O error{}", line.map(|l| format!(" at line {l}")).unwrap_or_default())]
     Io {
         /// 1-based line being read, if known.
         line: Option<usize>,
@@ -102,7 +102,7 @@ pub enum GridIoError {
         line: usize,
     },
     /// The header describes an invalid grid (spacing, size…).
-    #[error("invalid grid: {0}")]
+    #[error("invalid grid")]
     Grid(#[from] GridError),
     /// A GeoTIFF tag is missing.
     #[error(
@@ -129,7 +129,7 @@ pub enum GridIoError {
         found: String,
     },
     /// The TIFF decoder or encoder failed.
-    #[error("TIFF error: {0}")]
+    #[error("TIFF error")]
     Tiff(#[from] tiff::TiffError),
     /// No reader for this file extension.
     #[error(
@@ -201,7 +201,7 @@ pub enum GridIoError {
         found: String,
     },
     /// The PNG decoder failed.
-    #[error("PNG error: {0}")]
+    #[error("PNG error")]
     Png(#[from] ::png::DecodingError),
     /// A [`Window`] with a non-finite bound or an empty extent.
     #[error(

@@ -303,9 +303,9 @@ fn a_header_promising_more_cells_than_the_limit_is_refused_before_reading() {
 #[test]
 fn heights_beyond_a_million_metres_are_refused_for_precision() {
     let text = "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1e15 1e15\n1e15 1e15\n";
-    let err = read_str(text).unwrap_err();
-    assert!(err.to_string().contains("1e15"), "{err}");
-    assert!(err.to_string().contains("precision"), "{err}");
+    let err = crate::report(&read_str(text).unwrap_err());
+    assert!(err.contains("1e15"), "{err}");
+    assert!(err.contains("precision"), "{err}");
 }
 
 #[test]

@@ -13,6 +13,18 @@ mod window;
 
 use roughtraj_terrain::Terrain;
 
+/// `e` and its chain of sources, `: `-separated (what roughtraj's `error_report` prints).
+pub fn report(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut next = e.source();
+    while let Some(cause) = next {
+        text.push_str(": ");
+        text.push_str(&cause.to_string());
+        next = cause.source();
+    }
+    text
+}
+
 /// Central-difference gradient of `t`'s height with step `h` (m).
 pub fn central_gradient<T: Terrain + ?Sized>(t: &T, x: f64, y: f64, h: f64) -> (f64, f64) {
     let gx = (t.height(x + h, y).unwrap() - t.height(x - h, y).unwrap()) / (2.0 * h);

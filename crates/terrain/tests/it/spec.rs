@@ -115,8 +115,8 @@ fn invalid_parameters_name_the_place_and_the_field() {
         rim_height: 0.0,
         rim_width: 1.0,
     };
-    let err = crater.build(Path::new(".")).map(|_| ()).unwrap_err();
-    assert!(err.to_string().contains("radius"), "{err}");
+    let err = crate::report(&crater.build(Path::new(".")).map(|_| ()).unwrap_err());
+    assert!(err.contains("radius"), "{err}");
     let wave = TerrainSpec::Wave {
         amplitude: f64::NAN,
         kx: 1.0,
@@ -181,20 +181,12 @@ fn grid_paths_resolve_against_the_base_dir() {
 #[test]
 fn a_plane_a_quadrillion_metres_up_is_refused_with_a_short_number() {
     let spec: TerrainSpec = toml::from_str("kind = \"plane\"\nheight = 1e15\n").unwrap();
-    let err = spec
-        .build(std::path::Path::new("."))
-        .err()
-        .unwrap()
-        .to_string();
+    let err = crate::report(&spec.build(std::path::Path::new(".")).err().unwrap());
     assert!(
         err.contains("height") && err.contains("1e15") && err.contains("datum"),
         "{err}"
     );
     let spec: TerrainSpec = toml::from_str("kind = \"plane\"\nheight = 1e300\n").unwrap();
-    let err = spec
-        .build(std::path::Path::new("."))
-        .err()
-        .unwrap()
-        .to_string();
+    let err = crate::report(&spec.build(std::path::Path::new(".")).err().unwrap());
     assert!(err.contains("1e300") && err.len() < 300, "{err}");
 }
