@@ -248,9 +248,12 @@ fn example_cases(repeats: usize) -> Vec<CaseResult> {
         let Ok(mut planner) = scenario.planner(&dir) else {
             continue;
         };
-        let controls = match planner.plan(&scenario.start, &scenario.goal) {
+        let controls = match planner.plan_scenario(&scenario) {
             Ok(s) => s.stage.controls,
-            Err(roughtraj_inverse::InverseError::NotConverged { best, .. }) => best.stage.controls,
+            Err(roughtraj::PlanError::Inverse(roughtraj_inverse::InverseError::NotConverged {
+                best,
+                ..
+            })) => best.stage.controls,
             Err(_) => continue,
         };
         let terrain = planner.terrain().clone();

@@ -351,7 +351,7 @@ pub fn settle_plan(data: &[u8]) {
         return;
     };
     // A failure (not converged, off the map…) is a typed error: nothing more to check.
-    if let Ok(solution) = planner.plan(&start, &goal) {
+    if let Ok(solution) = planner.plan(&roughtraj::PlanRequest::new(start.state(), goal)) {
         let t = &scenario.solver.tolerances;
         let e = solution.error();
         assert!(

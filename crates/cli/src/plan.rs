@@ -208,11 +208,11 @@ pub fn solve_with(
         )
     });
     let started = Instant::now();
-    let result = planner.plan_from(&scenario.start, &scenario.goal, seed.as_deref());
+    let result = planner.plan_from(&scenario.request(), seed.as_deref());
     let elapsed = started.elapsed();
     let (mut solution, error) = match result {
         Ok(s) => (s, None),
-        Err(e) => match best_iterate(&e) {
+        Err(PlanError::Inverse(e)) => match e.solution() {
             Some(best) => (best.clone(), Some(e)),
             None => {
                 return Err(match e {
@@ -227,6 +227,7 @@ pub fn solve_with(
                 });
             }
         },
+        Err(e) => return Err(invalid(e.into())),
     };
     let mut written = None;
     if error.is_some()
@@ -272,16 +273,6 @@ pub fn solve_with(
     };
     apply_reject_hazards(&mut run);
     Ok(run)
-}
-
-/// The best iterate a failed solve carries (not converged, or an integration error above the
-/// tolerances), None for other failures.
-pub fn best_iterate(e: &InverseError) -> Option<&Solution> {
-    match e {
-        InverseError::NotConverged { best, .. } => Some(best),
-        InverseError::IntegrationError { solution, .. } => Some(solution),
-        _ => None,
-    }
 }
 
 /// `[solver] reject_hazards`: a converged run whose trajectory violates the vehicle's hazard

@@ -129,3 +129,15 @@ pub enum InverseError {
         best: Box<Solution>,
     },
 }
+
+impl InverseError {
+    /// The solution the error carries: the best iterate of a solve that did not converge, or
+    /// the converged solution whose integration error is above the tolerances; None otherwise.
+    pub fn solution(&self) -> Option<&Solution> {
+        match self {
+            Self::NotConverged { best, .. } => Some(best),
+            Self::IntegrationError { solution, .. } => Some(solution),
+            _ => None,
+        }
+    }
+}

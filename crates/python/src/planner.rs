@@ -13,9 +13,9 @@ use roughtraj::inverse::{Component, GeneratorOptions, Goal, InverseError};
 use roughtraj::suspension::{PlanarPose, SettleError};
 use roughtraj::terrain::TerrainSpec;
 use roughtraj::terrain::{Domain, TerrainError};
-use roughtraj::{Scenario, Start};
+use roughtraj::{PlanError, Scenario, Start};
 use roughtraj_cli::error::PlanFailure;
-use roughtraj_cli::plan::{PlanReport, PlanRun, best_iterate};
+use roughtraj_cli::plan::{PlanReport, PlanRun};
 use roughtraj_cli::table;
 
 use crate::convert::{
@@ -73,7 +73,7 @@ enum Failure {
     Input(InverseError),
     /// Could not plan (no guess, forward model failed): `RoughtrajPlanError`.
     #[error(transparent)]
-    Plan(InverseError),
+    Plan(PlanError),
     /// A batch item's solver panicked: `RoughtrajPlanError`.
     #[error(transparent)]
     Panicked(#[from] Panicked),
@@ -213,18 +213,23 @@ impl Worker {
             self.check_on_map(field, pose)?;
         }
         let started = Instant::now();
-        let result = self.planner.plan(&start, &goal);
+        let result = self
+            .planner
+            .plan(&roughtraj::PlanRequest::new(start.state(), goal));
         let elapsed = started.elapsed();
         let (solution, failure) = match result {
             Ok(s) => (s, None),
-            Err(error @ InverseError::NotConverged { .. }) => {
-                let best = best_iterate(&error)
+            Err(PlanError::Inverse(error @ InverseError::NotConverged { .. })) => {
+                let best = error
+                    .solution()
                     .expect("invariant: a NotConverged error carries its best iterate")
                     .clone();
                 let written = None;
                 (best, Some(PlanFailure::Solve { error, written }))
             }
-            Err(e @ (InverseError::NonFinite { .. } | InverseError::InvalidOption { .. })) => {
+            Err(PlanError::Inverse(
+                e @ (InverseError::NonFinite { .. } | InverseError::InvalidOption { .. }),
+            )) => {
                 return Err(Failure::Input(e));
             }
             Err(e) => return Err(Failure::Plan(e)),

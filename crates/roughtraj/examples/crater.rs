@@ -7,15 +7,15 @@ fn main() -> Result<(), PlanError> {
     let scenario = Scenario::crater_demo();
     let mut planner = scenario.planner(std::path::Path::new("."))?;
     let started = std::time::Instant::now();
-    let result = planner.plan(&scenario.start, &scenario.goal);
+    let result = planner.plan_scenario(&scenario);
     let elapsed = started.elapsed();
     let solution = match result {
         Ok(s) => s,
-        Err(InverseError::NotConverged { best, .. }) => {
+        Err(PlanError::Inverse(InverseError::NotConverged { best, .. })) => {
             println!("did not converge");
             *best
         }
-        Err(e) => return Err(e.into()),
+        Err(e) => return Err(e),
     };
     println!(
         "flat: {:?} in {} iterations, {} simulations, error {:?}",

@@ -13,7 +13,7 @@ fn main() -> Result<(), PlanError> {
     let mut scenario = Scenario::crater_demo();
     scenario.solver.reject_hazards = true;
     let mut planner = scenario.planner(Path::new("."))?;
-    let plan = planner.plan_checked(&scenario.start, &scenario.goal)?;
+    let plan = planner.plan_checked(&scenario.request())?;
     println!(
         "Rocky 7 on the crater, {} samples:",
         plan.solution.trajectory.samples.len()
@@ -42,7 +42,7 @@ fn main() -> Result<(), PlanError> {
         .build(Path::new("."))
         .map_err(PlanError::Terrain)?;
     let mut strict = Planner::new(terrain, vehicle, scenario.solver.clone())?;
-    match strict.plan_checked(&scenario.start, &scenario.goal) {
+    match strict.plan_checked(&scenario.request()) {
         Err(PlanError::HazardLimit(r)) => {
             assert_eq!(r.measure, HazardMeasure::Pitch);
             println!("with |pitch| <= 0.3 rad: {r}");

@@ -17,7 +17,7 @@
 //! scenario.solver.reject_hazards = true;
 //! // Rocky 7 has no limits: the plan is the plain one, with its hazards.
 //! let mut planner = scenario.planner(Path::new(".")).unwrap();
-//! let plan = planner.plan_checked(&scenario.start, &scenario.goal).unwrap();
+//! let plan = planner.plan_checked(&scenario.request()).unwrap();
 //! let pitch = plan.hazards.summary(HazardMeasure::Pitch).unwrap().worst.unwrap();
 //! println!("largest |pitch| {:.3} rad at t = {:.2} s", pitch.value, pitch.t_s);
 //! assert!(plan.hazards.violations.is_empty());
@@ -26,7 +26,7 @@
 //! vehicle.limits = HazardLimits { max_pitch_rad: Some(0.2), ..HazardLimits::default() };
 //! let terrain = scenario.terrain.build(Path::new(".")).unwrap();
 //! let mut strict = Planner::new(terrain, vehicle, scenario.solver.clone()).unwrap();
-//! match strict.plan_checked(&scenario.start, &scenario.goal) {
+//! match strict.plan_checked(&scenario.request()) {
 //!     Err(PlanError::HazardLimit(r)) => {
 //!         assert_eq!(r.measure, HazardMeasure::Pitch);
 //!         assert!(r.value > 0.2 && r.limit == 0.2);

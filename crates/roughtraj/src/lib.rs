@@ -12,7 +12,9 @@
 //! - [`Vehicle`]: suspension + contact model + actuation + simulation settings, from a vehicle
 //!   file ([`Vehicle::from_file`], docs/vehicles.md) or a preset ([`Vehicle::preset`]: `rocky7`,
 //!   JPL's Rocky 7 rocker-bogie rover, the reference vehicle; `osr`, `curiosity`, `husky`);
-//! - [`Planner`]: terrain + vehicle + settings, with a one-call [`Planner::plan`];
+//! - [`Planner`]: terrain + vehicle + settings, with a one-call [`Planner::plan`] of a
+//!   [`PlanRequest`] (start state and goal; [`Planner::plan_scenario`] takes a scenario's) and
+//!   [`Planner::plan_batch`] for many requests in parallel;
 //! - [`Scenario`]: the serde description of a planning problem (TOML or JSON files);
 //! - [`hazards`]: roll, pitch, tip-over stability margin, belly clearance, joint margins and
 //!   lifted wheels along a trajectory, checked against the vehicle's limits
@@ -34,7 +36,7 @@
 //!
 //! let scenario = Scenario::crater_demo();
 //! let mut planner = scenario.planner(std::path::Path::new(".")).unwrap();
-//! let solution = planner.plan(&scenario.start, &scenario.goal).unwrap();
+//! let solution = planner.plan_scenario(&scenario).unwrap();
 //! assert!(solution.converged());
 //! let miss = solution.flat_miss.as_ref().unwrap();
 //! println!(
@@ -52,8 +54,9 @@ mod vehicle;
 
 use std::sync::Arc;
 
+use rayon::prelude::*;
 use roughtraj_actuator::{Actuation, ActuatorError};
-use roughtraj_forward::Trajectory;
+use roughtraj_forward::{StartState, Trajectory};
 use roughtraj_inverse::{Generator, GeneratorOptions, Goal, InverseError, Solution};
 use roughtraj_suspension::hazard::{HazardError, HazardOptions};
 use roughtraj_suspension::{Configuration, PlanarPose, SettleError, Settler};
@@ -126,6 +129,37 @@ pub enum PlanError {
     HazardLimit(#[from] Box<HazardRejection>),
 }
 
+impl PlanError {
+    /// The solution a failed plan carries: the best iterate of a plan that did not converge
+    /// ([`InverseError::NotConverged`]) or whose integration error is above the tolerances
+    /// ([`InverseError::IntegrationError`]), or the converged plan `reject_hazards` refused
+    /// ([`PlanError::HazardLimit`]); None for the other failures.
+    pub fn solution(&self) -> Option<&Solution> {
+        match self {
+            Self::Inverse(e) => e.solution(),
+            Self::HazardLimit(r) => Some(&r.solution),
+            _ => None,
+        }
+    }
+}
+
+/// One planning problem on a planner's terrain: where the vehicle starts (pose in the world and
+/// current velocity) and the goal, relative to the start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanRequest {
+    /// The start state (actuators in steady state at its velocity).
+    pub start: StartState,
+    /// The goal, in the start's frame.
+    pub goal: Goal,
+}
+
+impl PlanRequest {
+    /// A request from `start` to `goal` (relative to the start).
+    pub fn new(start: StartState, goal: Goal) -> Self {
+        Self { start, goal }
+    }
+}
+
 /// A plan with the hazards along its trajectory ([`Planner::plan_checked`]).
 #[derive(Debug, Clone)]
 pub struct CheckedPlan {
@@ -169,11 +203,24 @@ impl Planner {
         })
     }
 
-    /// Plans from `start` to `goal` (relative to the start). On non-convergence the error
-    /// carries the best iterate ([`InverseError::NotConverged`]). Hazards are not evaluated
-    /// here, and `reject_hazards` is not applied: use [`plan_checked`](Self::plan_checked).
-    pub fn plan(&mut self, start: &Start, goal: &Goal) -> Result<Solution, InverseError> {
-        self.plan_from(start, goal, None)
+    /// Plans `request` on this planner's terrain. On non-convergence the error carries the
+    /// best iterate ([`PlanError::solution`]). Hazards are not evaluated here, and
+    /// `reject_hazards` is not applied: use [`plan_checked`](Self::plan_checked).
+    ///
+    /// # Errors
+    /// [`PlanError::Inverse`]: the generator's error ([`InverseError::NotConverged`] with the
+    /// best iterate, a start or goal that is not finite, a motion that leaves the map, …).
+    pub fn plan(&mut self, request: &PlanRequest) -> Result<Solution, PlanError> {
+        self.plan_from(request, None)
+    }
+
+    /// Plans a scenario's start → goal (its `start` and `goal`; the terrain, vehicle and
+    /// settings are this planner's).
+    ///
+    /// # Errors
+    /// As [`plan`](Self::plan).
+    pub fn plan_scenario(&mut self, scenario: &Scenario) -> Result<Solution, PlanError> {
+        self.plan(&scenario.request())
     }
 
     /// [`plan`](Self::plan) with the flat stage started from `initial` (its parameters
@@ -184,12 +231,28 @@ impl Planner {
     /// As [`plan`](Self::plan); [`InverseError::Start`] for a malformed `initial`.
     pub fn plan_from(
         &mut self,
-        start: &Start,
-        goal: &Goal,
+        request: &PlanRequest,
         initial: Option<&[f64]>,
-    ) -> Result<Solution, InverseError> {
-        self.generator
-            .generate_from(self.terrain.as_ref(), &start.state(), goal, initial)
+    ) -> Result<Solution, PlanError> {
+        Ok(self.generator.generate_from(
+            self.terrain.as_ref(),
+            &request.start,
+            &request.goal,
+            initial,
+        )?)
+    }
+
+    /// Plans every request on rayon's thread pool, each from a fresh copy of this planner's
+    /// generator, so the results are those of [`plan`](Self::plan) for each request alone, in
+    /// the order of `requests`, whatever the thread count.
+    pub fn plan_batch(&self, requests: &[PlanRequest]) -> Vec<Result<Solution, PlanError>> {
+        requests
+            .par_iter()
+            .map(|request| {
+                let mut generator = self.generator.clone();
+                Ok(generator.generate(self.terrain.as_ref(), &request.start, &request.goal)?)
+            })
+            .collect()
     }
 
     /// Plans like [`plan`](Self::plan), then evaluates the hazards along the trajectory
@@ -202,8 +265,8 @@ impl Planner {
     /// # Errors
     /// [`PlanError::Inverse`] as [`plan`](Self::plan); [`PlanError::Hazards`] when the hazards
     /// cannot be evaluated; [`PlanError::HazardLimit`] as above.
-    pub fn plan_checked(&mut self, start: &Start, goal: &Goal) -> Result<CheckedPlan, PlanError> {
-        let solution = self.plan(start, goal)?;
+    pub fn plan_checked(&mut self, request: &PlanRequest) -> Result<CheckedPlan, PlanError> {
+        let solution = self.plan(request)?;
         let report = self
             .hazards(&solution.trajectory)
             .map_err(PlanError::Hazards)?;

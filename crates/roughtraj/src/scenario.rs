@@ -12,7 +12,7 @@ use roughtraj_terrain::{Num, ReadLimits, TerrainSpec};
 
 use roughtraj_vehicle::VehicleError;
 
-use crate::{PlanError, Planner, Vehicle};
+use crate::{PlanError, PlanRequest, Planner, Vehicle};
 
 /// The start of a plan: pose in the world and current velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -554,6 +554,11 @@ impl Scenario {
     /// The scenario as TOML text.
     pub fn to_toml_string(&self) -> Result<String, toml::ser::Error> {
         toml::to_string_pretty(self)
+    }
+
+    /// The plan request of this scenario: its start state and goal.
+    pub fn request(&self) -> PlanRequest {
+        PlanRequest::new(self.start.state(), self.goal)
     }
 
     /// Builds the planner (terrain files are resolved relative to `base_dir`).

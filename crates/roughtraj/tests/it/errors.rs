@@ -42,7 +42,7 @@ fn a_plan_off_the_map_reports_each_cause_once() {
     // 10 m ahead of a start 1.5 m into an 8 m map: every motion to it leaves the map.
     scenario.goal.x = 10.0;
     let mut planner = scenario.planner(path.parent().unwrap()).unwrap();
-    let err = planner.plan(&scenario.start, &scenario.goal).unwrap_err();
+    let err = planner.plan_scenario(&scenario).unwrap_err();
     let layers = chain(&err);
     assert!(layers.len() >= 3, "a chain of causes: {layers:?}");
     assert!(

@@ -21,10 +21,8 @@ fn crater_planner(limits: HazardLimits, reject: bool) -> (Scenario, Planner) {
 #[test]
 fn without_limits_the_checked_plan_is_the_plan_and_reports_no_violation() {
     let (scenario, mut planner) = crater_planner(HazardLimits::default(), true);
-    let plain = planner.plan(&scenario.start, &scenario.goal).unwrap();
-    let checked = planner
-        .plan_checked(&scenario.start, &scenario.goal)
-        .unwrap();
+    let plain = planner.plan_scenario(&scenario).unwrap();
+    let checked = planner.plan_checked(&scenario.request()).unwrap();
     assert_eq!(checked.solution.trajectory, plain.trajectory);
     assert_eq!(checked.solution.controls(), plain.controls());
     assert_eq!(checked.solution.stage.iterations, 3);
@@ -106,9 +104,7 @@ fn a_tight_pitch_limit_is_reported_where_the_trajectory_exceeds_it() {
         },
         false,
     );
-    let checked = planner
-        .plan_checked(&scenario.start, &scenario.goal)
-        .unwrap();
+    let checked = planner.plan_checked(&scenario.request()).unwrap();
     let samples = &checked.solution.trajectory.samples;
     let over: Vec<usize> = (0..samples.len())
         .filter(|&i| samples[i].pitch.abs() > limit)
@@ -140,8 +136,7 @@ fn reject_hazards_turns_a_violation_into_the_typed_error() {
         ..HazardLimits::default()
     };
     let (scenario, mut planner) = crater_planner(limits, true);
-    let Err(PlanError::HazardLimit(r)) = planner.plan_checked(&scenario.start, &scenario.goal)
-    else {
+    let Err(PlanError::HazardLimit(r)) = planner.plan_checked(&scenario.request()) else {
         panic!("expected the hazard rejection");
     };
     // The offending sample is the first one violating either limit, from its own numbers.

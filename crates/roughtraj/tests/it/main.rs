@@ -1,6 +1,7 @@
 //! Integration tests of the roughtraj facade: scenarios, vehicles, the planner.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+mod batch;
 mod errors;
 mod hazards;
 
@@ -10,7 +11,7 @@ use std::path::Path;
 
 use roughtraj::inverse::InverseError;
 use roughtraj::suspension::PlanarPose;
-use roughtraj::{Scenario, ScenarioError, Vehicle};
+use roughtraj::{PlanError, Scenario, ScenarioError, Vehicle};
 // examples/crater.toml, the file the README and the tests' crater come from.
 use roughtraj_testkit::CRATER_TOML;
 
@@ -80,7 +81,7 @@ fn invalid_terrain_parameters_fail_when_the_planner_is_built() {
 fn planner_plans_the_crater_and_settles_poses() {
     let scenario = Scenario::crater_demo();
     let mut planner = scenario.planner(Path::new(".")).unwrap();
-    let solution = planner.plan(&scenario.start, &scenario.goal).unwrap();
+    let solution = planner.plan_scenario(&scenario).unwrap();
     assert!(solution.converged());
     let end = solution.trajectory.terminal().unwrap();
     assert!((end.x - 3.0).abs() < 1e-3 && (end.y - 5.0).abs() < 1e-3);
@@ -137,10 +138,10 @@ fn non_converging_plans_carry_the_best_iterate() {
     scenario.solver.tolerances.x_m = 1e-9;
     scenario.solver.tolerances.y_m = 1e-9;
     let mut planner = scenario.planner(Path::new(".")).unwrap();
-    match planner.plan(&scenario.start, &scenario.goal) {
-        Err(InverseError::NotConverged {
+    match planner.plan_scenario(&scenario) {
+        Err(PlanError::Inverse(InverseError::NotConverged {
             best, iterations, ..
-        }) => {
+        })) => {
             assert_eq!(iterations, 1);
             assert!(best.error().distance() < 0.1, "one Newton step gets close");
             assert!(!best.trajectory.samples.is_empty());

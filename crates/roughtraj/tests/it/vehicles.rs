@@ -35,7 +35,7 @@ fn every_preset_plans_the_crater_demo_scaled_by_its_wheelbase() {
         let scenario = Scenario::crater_demo_scaled(scale, spec);
         let mut planner = scenario.planner(Path::new(".")).unwrap();
         let solution = planner
-            .plan(&scenario.start, &scenario.goal)
+            .plan_scenario(&scenario)
             .unwrap_or_else(|e| panic!("{}: {e}", preset.name()));
         assert!(solution.converged(), "{}", preset.name());
         let end = solution.trajectory.terminal().unwrap();
@@ -70,7 +70,7 @@ fn the_user_written_example_vehicle_plans_end_to_end() {
     assert!(!roughtraj::actuator::ActuationModel::is_identity(
         &planner.vehicle().actuation
     ));
-    let solution = planner.plan(&scenario.start, &scenario.goal).unwrap();
+    let solution = planner.plan_scenario(&scenario).unwrap();
     assert!(solution.converged());
     // The example is a scaled copy of the crater demo (1.256 × every length).
     let scaled = Scenario::crater_demo_scaled(1.256, scenario.vehicle.clone());
