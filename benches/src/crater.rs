@@ -7,7 +7,7 @@ use roughtraj_forward::{
     Controls, IdentityActuation, SimOptions, Simulator, TerrainMode, Trajectory,
 };
 use roughtraj_inverse::JacobianStrategy;
-use roughtraj_inverse::{InverseError, Solution};
+use roughtraj_inverse::{InverseError, Plan};
 use roughtraj_terrain::Plane;
 
 use crate::setup::{
@@ -92,7 +92,7 @@ pub fn run(
         times.push(t0.elapsed().as_secs_f64());
         last = Some(r);
     }
-    let (solution, termination): (Solution, String) = match last {
+    let (solution, termination): (Plan, String) = match last {
         Some(Ok(s)) => {
             let t = format!("{:?}", s.stage.termination);
             (s, t)

@@ -9,7 +9,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use roughtraj_forward::StartState;
-use roughtraj_inverse::{FlatModel, Generator, Goal, InverseError, Stage};
+use roughtraj_inverse::{FlatModel, Generator, Goal, InverseError, StageSummary};
 use roughtraj_lattice::lut::Lut;
 use roughtraj_lattice::{LatticeProblem, LatticeSpec, NoProgress};
 
@@ -136,7 +136,7 @@ where
     S: roughtraj_suspension::Suspension + Clone,
     A: roughtraj_actuator::ActuationModel,
 {
-    let r: Result<Stage, InverseError> = g.solve_flat_from(start, goal, seed);
+    let r: Result<StageSummary, InverseError> = g.solve_flat_from(start, goal, seed);
     match r {
         Ok(s) => (s.converged(), s.iterations),
         Err(InverseError::NotConverged { iterations, .. }) => (false, iterations),

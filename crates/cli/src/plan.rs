@@ -10,7 +10,7 @@ use roughtraj::forward::{
 };
 use roughtraj::hazards::{self, HazardMeasure, MeasureSummary, Violation};
 use roughtraj::inverse::{
-    Component, Constraints, InverseError, IterationSummary, Solution, Stage, TerminalError,
+    Component, Constraints, InverseError, IterationSummary, Plan, StageSummary, TerminalError,
     Tolerances,
 };
 use roughtraj::suspension::hazard::{HazardError, HazardLimits, HazardOptions};
@@ -34,7 +34,7 @@ pub struct PlanRun {
     /// The scenario.
     pub scenario: Scenario,
     /// The solution, or the best iterate when the solve did not converge.
-    pub solution: Solution,
+    pub solution: Plan,
     /// Why the plan failed (not converged, or refused by `reject_hazards`), None when it
     /// converged.
     pub failure: Option<PlanFailure>,
@@ -392,7 +392,7 @@ pub struct StageReport {
 }
 
 impl StageReport {
-    fn new(stage: &Stage) -> Self {
+    fn new(stage: &StageSummary) -> Self {
         Self {
             termination: format!("{:?}", stage.termination),
             iterations: stage.iterations,

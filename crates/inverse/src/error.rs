@@ -5,7 +5,7 @@ use roughtraj_newton::{SolveError, Termination};
 
 use crate::planar::PlanarError;
 
-use crate::{IntegrationEstimate, Solution};
+use crate::{IntegrationEstimate, Plan};
 
 /// Which of the two Newton solves a report or an error is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -100,7 +100,7 @@ pub enum InverseError {
         /// The estimate.
         estimate: IntegrationEstimate,
         /// The solution.
-        solution: Box<Solution>,
+        solution: Box<Plan>,
     },
     /// The closed-form flat model could not evaluate the flat solve's initial point.
     #[error("the flat solve could not start on the closed-form flat model")]
@@ -126,14 +126,14 @@ pub enum InverseError {
         /// Iterations taken.
         iterations: usize,
         /// The best iterate: its controls, error and trajectory.
-        best: Box<Solution>,
+        best: Box<Plan>,
     },
 }
 
 impl InverseError {
     /// The solution the error carries: the best iterate of a solve that did not converge, or
     /// the converged solution whose integration error is above the tolerances; None otherwise.
-    pub fn solution(&self) -> Option<&Solution> {
+    pub fn solution(&self) -> Option<&Plan> {
         match self {
             Self::NotConverged { best, .. } => Some(best),
             Self::IntegrationError { solution, .. } => Some(solution),

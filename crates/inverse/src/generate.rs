@@ -17,7 +17,7 @@ use crate::problem::KnownEvaluation;
 use crate::stage::{KnownStart, StageConfig, newton_stage};
 use crate::{
     FlatMiss, FlatMissError, GeneratorOptions, IntegrationEstimate, InverseError, JacobianStrategy,
-    Solution, SpeedFreedom, Stage, StageKind, observed_order,
+    Plan, SpeedFreedom, StageKind, StageSummary, observed_order,
 };
 
 /// The hint for a failed forward plan to a goal behind the start: a cubic yaw-rate profile
@@ -104,7 +104,11 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
     }
 
     /// Solves the flat, ideal-actuator problem only (seeded by the closed-form guess).
-    pub fn solve_flat(&mut self, start: &StartState, goal: &Goal) -> Result<Stage, InverseError> {
+    pub fn solve_flat(
+        &mut self,
+        start: &StartState,
+        goal: &Goal,
+    ) -> Result<StageSummary, InverseError> {
         self.solve_flat_from(start, goal, None)
     }
 
@@ -121,7 +125,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         start: &StartState,
         goal: &Goal,
         initial: Option<&[f64]>,
-    ) -> Result<Stage, InverseError> {
+    ) -> Result<StageSummary, InverseError> {
         check_inputs(start, goal)?;
         let o = &self.options;
         if let Some(p) = initial {
@@ -188,7 +192,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         start: &StartState,
         goal: &Goal,
         controls: PolynomialControls,
-    ) -> Result<Stage, InverseError> {
+    ) -> Result<StageSummary, InverseError> {
         let o = &self.options;
         let components: Vec<Component> = o
             .constraints
@@ -246,7 +250,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         terrain: &T,
         start: &StartState,
         goal: &Goal,
-    ) -> Result<Solution, InverseError> {
+    ) -> Result<Plan, InverseError> {
         self.generate_from(terrain, start, goal, None)
     }
 
@@ -261,7 +265,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         start: &StartState,
         goal: &Goal,
         initial: Option<&[f64]>,
-    ) -> Result<Solution, InverseError> {
+    ) -> Result<Plan, InverseError> {
         let flat = self.solve_flat_from(start, goal, initial)?;
         if !flat.converged() && flat.error.distance() > FLAT_SEED_MAX_MISS * goal.distance() {
             // A flat solution this far off is no seed; report it rather than chase it in 3D.
@@ -274,7 +278,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
                 })?;
             let iterations = flat.iterations;
             let termination = flat.termination;
-            let best = Solution {
+            let best = Plan {
                 stage: flat.clone(),
                 flat,
                 flat_miss: None,
@@ -382,7 +386,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         } else {
             None
         };
-        let solution = Solution {
+        let solution = Plan {
             flat,
             flat_miss,
             flat_miss_error,

@@ -98,7 +98,8 @@ pub use options::{GeneratorOptions, JacobianStrategy, SpeedFreedom};
 pub use planar::FlatModel;
 pub use roughtraj_newton::Termination;
 pub use solution::{
-    FlatMiss, FlatMissError, IntegrationEstimate, IterationSummary, Solution, Stage, observed_order,
+    FlatMiss, FlatMissError, IntegrationEstimate, IterationSummary, Plan, StageSummary,
+    observed_order,
 };
 
 pub use roughtraj_forward as forward;

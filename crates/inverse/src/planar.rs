@@ -46,7 +46,7 @@
 //! so the flat stage of `generate`) run Newton on this model with its analytic Jacobian — the
 //! same residuals (start frame, yaw wrapped), tolerances, trust limit and line search as the
 //! simulated flat model — on roughtraj-newton's fixed-size solver for the paper's 4×4 system
-//! and its dense solver otherwise. The returned [`Stage`] has the same fields:
+//! and its dense solver otherwise. The returned [`StageSummary`] has the same fields:
 //! `simulations` counts model evaluations, `exact_jacobians` the analytic Jacobians.
 
 use std::sync::LazyLock;
@@ -60,7 +60,7 @@ use roughtraj_newton::{
 
 use crate::goal::{Component, Goal, TerminalError, Tolerances};
 use crate::problem::MAX_CONSTRAINTS;
-use crate::{InverseError, IterationSummary, Stage};
+use crate::{InverseError, IterationSummary, StageSummary};
 
 /// The model the flat (2D) stage solves on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -754,7 +754,7 @@ pub(crate) fn solve_flat_stage(
     tolerances: &Tolerances,
     controls: PolynomialControls,
     max_iterations: usize,
-) -> Result<Stage, InverseError> {
+) -> Result<StageSummary, InverseError> {
     let n = controls.params().len();
     let m = components.len().min(MAX_CONSTRAINTS);
     let mut options = SolverOptions::new(components.iter().map(|c| tolerances.of(*c)).collect());
@@ -823,7 +823,7 @@ pub(crate) fn solve_flat_stage(
         .map_err(|source| InverseError::FlatModel {
             source: PlanarError::Controls(source),
         })?;
-    Ok(Stage {
+    Ok(StageSummary {
         termination: report.termination,
         iterations: report.iterations,
         simulations: problem.evaluations,

@@ -23,7 +23,7 @@ pub struct IterationSummary {
 
 /// The outcome of one Newton solve (flat or 3D).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Stage {
+pub struct StageSummary {
     /// Why the solver stopped.
     pub termination: Termination,
     /// Newton iterations (accepted steps).
@@ -64,7 +64,7 @@ impl IterationSummary {
     }
 }
 
-impl Stage {
+impl StageSummary {
     /// Whether every constrained component is within tolerance.
     pub fn converged(&self) -> bool {
         self.termination.is_converged()
@@ -84,7 +84,7 @@ pub struct FlatMiss {
     pub trajectory: Trajectory,
 }
 
-/// Why the flat (2D) solution was not driven over the real terrain ([`Solution::flat_miss`] is
+/// Why the flat (2D) solution was not driven over the real terrain ([`Plan::flat_miss`] is
 /// None).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FlatMissError {
@@ -121,16 +121,16 @@ pub struct IntegrationEstimate {
 
 /// A generated trajectory.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Solution {
+pub struct Plan {
     /// The flat, ideal-actuator (2D) solve that seeded the 3D solve.
-    pub flat: Stage,
+    pub flat: StageSummary,
     /// The 2D solution driven over the real terrain with the full model (None when that
     /// motion fails, e.g. leaves the map; see `flat_miss_error`).
     pub flat_miss: Option<FlatMiss>,
     /// Why the 2D solution was not driven on the terrain, if it was not.
     pub flat_miss_error: Option<FlatMissError>,
     /// The 3D solve (a copy of the flat stage when `flat_only`).
-    pub stage: Stage,
+    pub stage: StageSummary,
     /// The full trajectory of the final controls on the real terrain.
     pub trajectory: Trajectory,
     /// The integration-error estimate of the final controls (None when
@@ -138,7 +138,7 @@ pub struct Solution {
     pub integration: Option<IntegrationEstimate>,
 }
 
-impl Solution {
+impl Plan {
     /// Whether the final controls meet every constrained component within tolerance.
     pub fn converged(&self) -> bool {
         self.stage.converged()

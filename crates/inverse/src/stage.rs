@@ -8,7 +8,7 @@ use roughtraj_terrain::Terrain;
 
 use crate::goal::{Component, Goal, TerminalError, Tolerances};
 use crate::problem::{KnownEvaluation, TrajectoryProblem};
-use crate::{InverseError, IterationSummary, JacobianStrategy, Stage, StageKind};
+use crate::{InverseError, IterationSummary, JacobianStrategy, StageKind, StageSummary};
 
 /// Runs one Newton solve of `controls` against the goal on `terrain`. The returned point is
 /// simulated once more for its full terminal error — as a recorded trajectory when `record`
@@ -53,7 +53,7 @@ pub(crate) fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized
     config: StageConfig<'_>,
     controls: PolynomialControls,
     known: KnownStart<'_>,
-) -> Result<(Stage, Option<Trajectory>), InverseError> {
+) -> Result<(StageSummary, Option<Trajectory>), InverseError> {
     let StageConfig {
         kind: stage,
         components,
@@ -179,7 +179,7 @@ pub(crate) fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized
         }
     };
     let error = TerminalError::between(&end, start.pose, goal);
-    let stage = Stage {
+    let stage = StageSummary {
         termination: report.termination,
         iterations: report.iterations,
         simulations: problem.evaluations,

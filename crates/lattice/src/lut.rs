@@ -87,7 +87,7 @@ use rayon::prelude::*;
 use roughtraj::VehicleSpec;
 use roughtraj::actuator::{ActuationModel, BodyVelocity};
 use roughtraj::forward::{Controls, StartState, wrap_angle};
-use roughtraj::inverse::{Generator, GeneratorOptions, Goal, InverseError, Solution, Stage};
+use roughtraj::inverse::{Generator, GeneratorOptions, Goal, InverseError, Plan, StageSummary};
 use roughtraj::suspension::{PlanarPose, Suspension};
 use roughtraj::terrain::Terrain;
 
@@ -1162,7 +1162,7 @@ impl Lut {
         generator: &mut Generator<S, A>,
         start: &StartState,
         goal: &Goal,
-    ) -> Result<Stage, InverseError> {
+    ) -> Result<StageSummary, InverseError> {
         let seed = self.seed(goal, start.velocity);
         generator.solve_flat_from(start, goal, seed.as_deref())
     }
@@ -1174,7 +1174,7 @@ impl Lut {
         terrain: &T,
         start: &StartState,
         goal: &Goal,
-    ) -> Result<Solution, InverseError> {
+    ) -> Result<Plan, InverseError> {
         let seed = self.seed(goal, start.velocity);
         generator.generate_from(terrain, start, goal, seed.as_deref())
     }

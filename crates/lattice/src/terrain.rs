@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use roughtraj::forward::{ForwardError, StartState};
-use roughtraj::inverse::{Generator, InverseError, Solution};
+use roughtraj::inverse::{Generator, InverseError, Plan};
 use roughtraj::suspension::PlanarPose;
 
 use crate::lattice::{Lattice, LatticeProblem, check_coverage};
@@ -216,7 +216,7 @@ impl LatticeProblem {
         job: TerrainJob,
         p: &crate::Primitive,
         start: &StartState,
-        result: Result<Solution, InverseError>,
+        result: Result<Plan, InverseError>,
         res: f64,
     ) -> TerrainRow {
         let mut row = TerrainRow {

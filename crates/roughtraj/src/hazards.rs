@@ -37,7 +37,7 @@
 //! ```
 
 use roughtraj_forward::Trajectory;
-use roughtraj_inverse::Solution;
+use roughtraj_inverse::Plan;
 use roughtraj_suspension::Suspension;
 use roughtraj_suspension::hazard::{
     self, BodyGeometry, HazardError, HazardLimits, HazardOptions, HazardSample,
@@ -385,7 +385,7 @@ pub struct HazardRejection {
     /// The limit.
     pub limit: f64,
     /// The solution (converged; its trajectory is the one that violates the limit).
-    pub solution: Box<Solution>,
+    pub solution: Box<Plan>,
     /// The trajectory's hazards.
     pub report: Box<HazardReport>,
 }
@@ -396,9 +396,9 @@ pub struct HazardRejection {
 /// # Errors
 /// [`HazardRejection`] when a limit is violated.
 pub fn reject_violations(
-    solution: Solution,
+    solution: Plan,
     report: HazardReport,
-) -> Result<(Solution, HazardReport), Box<HazardRejection>> {
+) -> Result<(Plan, HazardReport), Box<HazardRejection>> {
     match report.first_violation().copied() {
         Some(v) => Err(Box::new(HazardRejection {
             sample: v.first.sample,

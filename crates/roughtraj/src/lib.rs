@@ -57,7 +57,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use roughtraj_actuator::{Actuation, ActuatorError};
 use roughtraj_forward::{StartState, Trajectory};
-use roughtraj_inverse::{Generator, GeneratorOptions, Goal, InverseError, Solution};
+use roughtraj_inverse::{Generator, GeneratorOptions, Goal, InverseError, Plan};
 use roughtraj_suspension::hazard::{HazardError, HazardOptions};
 use roughtraj_suspension::{Configuration, PlanarPose, SettleError, Settler};
 use roughtraj_terrain::{Terrain, TerrainBuildError};
@@ -134,7 +134,7 @@ impl PlanError {
     /// ([`InverseError::NotConverged`]) or whose integration error is above the tolerances
     /// ([`InverseError::IntegrationError`]), or the converged plan `reject_hazards` refused
     /// ([`PlanError::HazardLimit`]); None for the other failures.
-    pub fn solution(&self) -> Option<&Solution> {
+    pub fn solution(&self) -> Option<&Plan> {
         match self {
             Self::Inverse(e) => e.solution(),
             Self::HazardLimit(r) => Some(&r.solution),
@@ -164,7 +164,7 @@ impl PlanRequest {
 #[derive(Debug, Clone)]
 pub struct CheckedPlan {
     /// The converged solution.
-    pub solution: Solution,
+    pub solution: Plan,
     /// The hazards of its trajectory, with any violations of the vehicle's limits (allowed
     /// when `reject_hazards` is off).
     pub hazards: HazardReport,
@@ -210,7 +210,7 @@ impl Planner {
     /// # Errors
     /// [`PlanError::Inverse`]: the generator's error ([`InverseError::NotConverged`] with the
     /// best iterate, a start or goal that is not finite, a motion that leaves the map, …).
-    pub fn plan(&mut self, request: &PlanRequest) -> Result<Solution, PlanError> {
+    pub fn plan(&mut self, request: &PlanRequest) -> Result<Plan, PlanError> {
         self.plan_from(request, None)
     }
 
@@ -219,7 +219,7 @@ impl Planner {
     ///
     /// # Errors
     /// As [`plan`](Self::plan).
-    pub fn plan_scenario(&mut self, scenario: &Scenario) -> Result<Solution, PlanError> {
+    pub fn plan_scenario(&mut self, scenario: &Scenario) -> Result<Plan, PlanError> {
         self.plan(&scenario.request())
     }
 
@@ -233,7 +233,7 @@ impl Planner {
         &mut self,
         request: &PlanRequest,
         initial: Option<&[f64]>,
-    ) -> Result<Solution, PlanError> {
+    ) -> Result<Plan, PlanError> {
         Ok(self.generator.generate_from(
             self.terrain.as_ref(),
             &request.start,
@@ -245,7 +245,7 @@ impl Planner {
     /// Plans every request on rayon's thread pool, each from a fresh copy of this planner's
     /// generator, so the results are those of [`plan`](Self::plan) for each request alone, in
     /// the order of `requests`, whatever the thread count.
-    pub fn plan_batch(&self, requests: &[PlanRequest]) -> Vec<Result<Solution, PlanError>> {
+    pub fn plan_batch(&self, requests: &[PlanRequest]) -> Vec<Result<Plan, PlanError>> {
         requests
             .par_iter()
             .map(|request| {

@@ -1,10 +1,10 @@
 //! The paper's §6.1 experiment.
 
-use roughtraj_inverse::Solution;
+use roughtraj_inverse::Plan;
 
 use crate::common::{CRATER_GOAL as GOAL, crater, ideal, lag_and_slip, origin};
 
-fn check_on_goal(solution: &Solution) {
+fn check_on_goal(solution: &Plan) {
     let e = solution.error();
     assert!(e.x.abs() < 1e-3 && e.y.abs() < 1e-3, "position error {e:?}");
     assert!(

@@ -3,7 +3,7 @@
 
 use roughtraj_actuator::{Actuation, Rocky7Actuation};
 use roughtraj_forward::{Controls, Integrator, SimOptions, Simulator, StartState};
-use roughtraj_inverse::{Generator, GeneratorOptions, InverseError, Solution};
+use roughtraj_inverse::{Generator, GeneratorOptions, InverseError, Plan};
 use roughtraj_suspension::{ContactModel, RockerBogie, SettleOptions, Settler};
 
 use crate::common::{CRATER_GOAL as GOAL, crater, origin};
@@ -26,7 +26,7 @@ fn generator(
 
 /// The true integration error of the solution's controls: its terminal position against RK4
 /// with 2 mm / 2 ms steps (fixed steps, no step rule).
-fn true_error(actuation: &Actuation, solution: &Solution, start: &StartState) -> f64 {
+fn true_error(actuation: &Actuation, solution: &Plan, start: &StartState) -> f64 {
     let fine = SimOptions {
         integrator: Integrator::Rk4,
         max_ds_m: 0.002,

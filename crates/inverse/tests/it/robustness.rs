@@ -7,7 +7,7 @@ use roughtraj_inverse::{Goal, InverseError, StageKind, TerminalError, Terminatio
 
 use crate::common::{ideal, origin};
 
-fn check_flat_claim(start: &StartState, goal: &Goal, stage: &roughtraj_inverse::Stage) {
+fn check_flat_claim(start: &StartState, goal: &Goal, stage: &roughtraj_inverse::StageSummary) {
     // re-simulate the returned controls with a fresh flat model, independently of the solver's
     // bookkeeping
     let mut g = ideal();

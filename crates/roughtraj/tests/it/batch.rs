@@ -32,8 +32,8 @@ fn requests(scenario: &Scenario) -> Vec<PlanRequest> {
 }
 
 fn assert_same(
-    a: &Result<roughtraj::inverse::Solution, PlanError>,
-    b: &Result<roughtraj::inverse::Solution, PlanError>,
+    a: &Result<roughtraj::inverse::Plan, PlanError>,
+    b: &Result<roughtraj::inverse::Plan, PlanError>,
 ) {
     match (a, b) {
         (Ok(a), Ok(b)) => assert_eq!(a, b),
