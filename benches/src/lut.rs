@@ -147,7 +147,7 @@ where
 /// Builds the table with `model` and solves the goal set with every policy on one thread.
 pub fn run(model: FlatModel) -> Result<ModelStudy, ExperimentError> {
     let mut spec = LatticeSpec::from_toml_str(TABLE_SPEC, "lut-experiment.toml".as_ref())?;
-    spec.solver.flat_model = model;
+    spec.solver.flat.model = model;
     let problem = LatticeProblem::new(spec, Path::new("."))?;
     let t0 = Instant::now();
     let table = Lut::build(&problem, &NoProgress)?;

@@ -110,9 +110,10 @@ pub fn generator(model: FlatModel) -> Result<Generator<RockerBogie, Actuation>, 
         rocky7_settler(),
         Actuation::rocky7_ideal(),
         SimOptions::default(),
-        GeneratorOptions {
-            flat_model: model,
-            ..GeneratorOptions::fast_flat()
+        {
+            let mut o = GeneratorOptions::fast_flat();
+            o.flat.model = model;
+            o
         },
     )
 }

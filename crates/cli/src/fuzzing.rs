@@ -342,7 +342,7 @@ pub fn settle_plan(data: &[u8]) {
     scenario.start = start;
     scenario.goal = goal;
     scenario.solver.max_iterations = 6;
-    scenario.solver.max_flat_iterations = 12;
+    scenario.solver.flat.max_iterations = 12;
     if scenario.validate().is_err() {
         return;
     }

@@ -209,10 +209,10 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             &mut tolerances.yaw_rad,
             &mut tolerances.omega_rad_s,
         ] {
-            *t *= o.flat_tolerance_factor;
+            *t *= o.flat.tolerance_factor;
         }
-        let (fd, iters) = (o.flat_fd_effect, o.max_flat_iterations);
-        if o.flat_model == FlatModel::ClosedForm {
+        let (fd, iters) = (o.flat.fd_effect, o.flat.max_iterations);
+        if o.flat.model == FlatModel::ClosedForm {
             return crate::planar::solve_flat_stage(
                 goal,
                 &components,

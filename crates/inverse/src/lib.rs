@@ -49,7 +49,7 @@
 //! ideal-actuator (2D) solve → the full 3D solve seeded from the 2D answer. The result also
 //! reports where the 2D answer would have taken the vehicle on the real terrain ([`FlatMiss`]),
 //! the paper's headline number. The flat solve runs on the flat simulator by default, or with
-//! [`FlatModel::ClosedForm`] (the default of `GeneratorOptions::fast_flat`) on the closed-form
+//! [`FlatModel::ClosedForm`] (`GeneratorOptions::flat.model`; the default of `GeneratorOptions::fast_flat`) on the closed-form
 //! flat model of [`planar`]: continuous time, Gauss–Legendre quadrature, analytic Jacobian.
 //!
 //! Converged means every constrained terminal component within its tolerance (defaults 1 mm,
@@ -94,7 +94,7 @@ pub use error::{InverseError, StageKind};
 pub use generate::Generator;
 pub use goal::{Component, Constraints, Goal, TerminalError, Tolerances};
 pub use guess::{FlatGuess, arc_length_heuristic, flat_guess};
-pub use options::{GeneratorOptions, JacobianStrategy, SpeedFreedom};
+pub use options::{FlatStageOptions, GeneratorOptions, JacobianStrategy, SpeedFreedom};
 pub use planar::FlatModel;
 pub use roughtraj_newton::Termination;
 pub use solution::{

@@ -51,9 +51,49 @@ pub enum JacobianStrategy {
     Sensitivity,
 }
 
+/// Settings of the flat (2D, ideal-actuator) solve that seeds the 3D one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatStageOptions {
+    /// Newton iterations allowed (file key `max_flat_iterations`).
+    pub max_iterations: usize,
+    /// Finite-difference probe size; the flat model is noise-free (file key `flat_fd_effect`).
+    pub fd_effect: f64,
+    /// Its tolerances are the 3D ones times this (file key `flat_tolerance_factor`).
+    pub tolerance_factor: f64,
+    /// Integrator of the flat model; None (the default) uses the 3D model's, so the flat and 3D
+    /// models differ only by the terrain and the actuation and the "2D miss" measures the
+    /// terrain's effect alone. For planar-only use (state lattices on flat ground) choose
+    /// `Some(Integrator::Rk4)` with `max_step_m = Some(0.2)`: ~10× fewer steps, and more exact —
+    /// the flat motion has no terrain to resolve (file key `flat_integrator`).
+    pub integrator: Option<Integrator>,
+    /// Longest step of the flat model, m (its time step is capped at this over 0.2 m/s); None
+    /// uses the 3D model's step limits (file key `flat_max_step_m`).
+    pub max_step_m: Option<f64>,
+    /// The model: the flat simulator, or the closed-form flat model (continuous time, analytic
+    /// Jacobian; see [`crate::planar`]) (file key `flat_model`).
+    pub model: FlatModel,
+}
+
+impl Default for FlatStageOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 40,
+            fd_effect: 1e-6,
+            tolerance_factor: 0.1,
+            integrator: None,
+            max_step_m: None,
+            model: FlatModel::default(),
+        }
+    }
+}
+
 /// Settings of the generator.
+///
+/// In scenario files (`[solver]`) and JSON the keys are flat, as they have always been: the
+/// flat stage's settings are `max_flat_iterations`, `flat_fd_effect`, `flat_tolerance_factor`,
+/// `flat_integrator`, `flat_max_step_m` and `flat_model`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(from = "OptionsFile", into = "OptionsFile")]
 pub struct GeneratorOptions {
     /// Constrained terminal components.
     pub constraints: Constraints,
@@ -61,27 +101,14 @@ pub struct GeneratorOptions {
     pub tolerances: Tolerances,
     /// Newton iterations allowed in the 3D solve.
     pub max_iterations: usize,
-    /// Newton iterations allowed in the flat solve.
-    pub max_flat_iterations: usize,
     /// Finite-difference probe size of the 3D solve (terminal effect, rad or m).
     pub fd_effect: f64,
-    /// Finite-difference probe size of the flat solve (its model is noise-free).
-    pub flat_fd_effect: f64,
-    /// Tolerance factor of the flat solve (its tolerances are the 3D ones times this).
-    pub flat_tolerance_factor: f64,
     /// Speed profile freedom in the 3D solve.
     pub speed: SpeedFreedom,
     /// Degree of the ω polynomial (3 = the paper's cubic).
     pub omega_degree: usize,
-    /// Integrator of the flat (2D) model; None (the default) uses the 3D model's, so the flat
-    /// and 3D models differ only by the terrain and the actuation and the "2D miss" measures
-    /// the terrain's effect alone. For planar-only use (state lattices on flat ground) choose
-    /// `Some(Integrator::Rk4)` with `flat_max_step_m = Some(0.2)`: ~10× fewer steps, and more
-    /// exact — the flat motion has no terrain to resolve.
-    pub flat_integrator: Option<Integrator>,
-    /// Longest step of the flat model, m (its time step is capped at this over 0.2 m/s); None
-    /// uses the 3D model's step limits.
-    pub flat_max_step_m: Option<f64>,
+    /// The flat (2D) solve that seeds the 3D one.
+    pub flat: FlatStageOptions,
     /// Skip the 3D solve (return the flat solution, driven on the terrain).
     pub flat_only: bool,
     /// How the 3D solve obtains its Jacobians.
@@ -97,9 +124,6 @@ pub struct GeneratorOptions {
     /// generator: the facade (`roughtraj::Planner::plan_checked`) evaluates the hazards of the
     /// solved trajectory and applies it.
     pub reject_hazards: bool,
-    /// The model of the flat (2D) solve: the flat simulator, or the closed-form flat model
-    /// (continuous time, analytic Jacobian; see [`crate::planar`]).
-    pub flat_model: FlatModel,
 }
 
 impl GeneratorOptions {
@@ -107,9 +131,12 @@ impl GeneratorOptions {
     /// closed-form model, and flat trajectories recorded by RK4 with 20 cm steps.
     pub fn fast_flat() -> Self {
         Self {
-            flat_integrator: Some(Integrator::Rk4),
-            flat_max_step_m: Some(0.2),
-            flat_model: FlatModel::ClosedForm,
+            flat: FlatStageOptions {
+                integrator: Some(Integrator::Rk4),
+                max_step_m: Some(0.2),
+                model: FlatModel::ClosedForm,
+                ..FlatStageOptions::default()
+            },
             ..Self::default()
         }
     }
@@ -121,20 +148,95 @@ impl Default for GeneratorOptions {
             constraints: Constraints::default(),
             tolerances: Tolerances::default(),
             max_iterations: 25,
-            max_flat_iterations: 40,
             fd_effect: 1e-4,
-            flat_fd_effect: 1e-6,
-            flat_tolerance_factor: 0.1,
             speed: SpeedFreedom::Auto,
             omega_degree: 3,
-            flat_integrator: None,
-            flat_max_step_m: None,
+            flat: FlatStageOptions::default(),
             flat_only: false,
             jacobian: JacobianStrategy::default(),
             check_integration: true,
             reject_integration_error: false,
             reject_hazards: false,
-            flat_model: FlatModel::default(),
+        }
+    }
+}
+
+/// [`GeneratorOptions`] as written in files: one flat table (the keys scenario files have
+/// always used; unknown keys rejected, missing ones default).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct OptionsFile {
+    constraints: Constraints,
+    tolerances: Tolerances,
+    max_iterations: usize,
+    max_flat_iterations: usize,
+    fd_effect: f64,
+    flat_fd_effect: f64,
+    flat_tolerance_factor: f64,
+    speed: SpeedFreedom,
+    omega_degree: usize,
+    flat_integrator: Option<Integrator>,
+    flat_max_step_m: Option<f64>,
+    flat_only: bool,
+    jacobian: JacobianStrategy,
+    check_integration: bool,
+    reject_integration_error: bool,
+    reject_hazards: bool,
+    flat_model: FlatModel,
+}
+
+impl Default for OptionsFile {
+    fn default() -> Self {
+        GeneratorOptions::default().into()
+    }
+}
+
+impl From<GeneratorOptions> for OptionsFile {
+    fn from(o: GeneratorOptions) -> Self {
+        Self {
+            constraints: o.constraints,
+            tolerances: o.tolerances,
+            max_iterations: o.max_iterations,
+            max_flat_iterations: o.flat.max_iterations,
+            fd_effect: o.fd_effect,
+            flat_fd_effect: o.flat.fd_effect,
+            flat_tolerance_factor: o.flat.tolerance_factor,
+            speed: o.speed,
+            omega_degree: o.omega_degree,
+            flat_integrator: o.flat.integrator,
+            flat_max_step_m: o.flat.max_step_m,
+            flat_only: o.flat_only,
+            jacobian: o.jacobian,
+            check_integration: o.check_integration,
+            reject_integration_error: o.reject_integration_error,
+            reject_hazards: o.reject_hazards,
+            flat_model: o.flat.model,
+        }
+    }
+}
+
+impl From<OptionsFile> for GeneratorOptions {
+    fn from(f: OptionsFile) -> Self {
+        Self {
+            constraints: f.constraints,
+            tolerances: f.tolerances,
+            max_iterations: f.max_iterations,
+            fd_effect: f.fd_effect,
+            speed: f.speed,
+            omega_degree: f.omega_degree,
+            flat: FlatStageOptions {
+                max_iterations: f.max_flat_iterations,
+                fd_effect: f.flat_fd_effect,
+                tolerance_factor: f.flat_tolerance_factor,
+                integrator: f.flat_integrator,
+                max_step_m: f.flat_max_step_m,
+                model: f.flat_model,
+            },
+            flat_only: f.flat_only,
+            jacobian: f.jacobian,
+            check_integration: f.check_integration,
+            reject_integration_error: f.reject_integration_error,
+            reject_hazards: f.reject_hazards,
         }
     }
 }
@@ -146,10 +248,10 @@ pub(crate) fn flat_sim_options(sim: &SimOptions, o: &GeneratorOptions) -> SimOpt
         terrain_mode: TerrainMode::Flat,
         ..*sim
     };
-    if let Some(integrator) = o.flat_integrator {
+    if let Some(integrator) = o.flat.integrator {
         flat.integrator = integrator;
     }
-    if let Some(step) = o.flat_max_step_m {
+    if let Some(step) = o.flat.max_step_m {
         flat.max_ds_m = step;
         flat.max_dt_s = step / 0.2;
     }
@@ -157,7 +259,7 @@ pub(crate) fn flat_sim_options(sim: &SimOptions, o: &GeneratorOptions) -> SimOpt
 }
 
 pub(crate) fn validate(o: &GeneratorOptions) -> Result<(), InverseError> {
-    if let Some(step) = o.flat_max_step_m
+    if let Some(step) = o.flat.max_step_m
         && !(step.is_finite() && step > 0.0)
     {
         return Err(InverseError::InvalidOption {
@@ -186,13 +288,13 @@ pub(crate) fn validate(o: &GeneratorOptions) -> Result<(), InverseError> {
             reason: "must be positive",
         });
     }
-    if !(o.flat_fd_effect.is_finite() && o.flat_fd_effect > 0.0) {
+    if !(o.flat.fd_effect.is_finite() && o.flat.fd_effect > 0.0) {
         return Err(InverseError::InvalidOption {
             field: "flat_fd_effect",
             reason: "must be positive",
         });
     }
-    if !(o.flat_tolerance_factor.is_finite() && o.flat_tolerance_factor > 0.0) {
+    if !(o.flat.tolerance_factor.is_finite() && o.flat.tolerance_factor > 0.0) {
         return Err(InverseError::InvalidOption {
             field: "flat_tolerance_factor",
             reason: "must be positive",
@@ -204,7 +306,7 @@ pub(crate) fn validate(o: &GeneratorOptions) -> Result<(), InverseError> {
             reason: "must be between 1 and 7",
         });
     }
-    if o.max_iterations == 0 || o.max_flat_iterations == 0 {
+    if o.max_iterations == 0 || o.flat.max_iterations == 0 {
         return Err(InverseError::InvalidOption {
             field: "max_iterations",
             reason: "must be at least 1",

@@ -240,7 +240,7 @@ pub enum ScenarioError {
     },
 }
 
-/// Largest `solver.max_iterations` / `solver.max_flat_iterations` accepted: a solve needing more
+/// Largest `solver.max_iterations` / `solver.flat.max_iterations` accepted: a solve needing more
 /// Newton iterations than this is not converging (and each iteration's record is kept).
 pub const MAX_SOLVER_ITERATIONS: usize = 10_000;
 /// Largest |speed| accepted for `start.v`, `goal.v`, m/s.
@@ -261,7 +261,7 @@ pub const MAX_DELAY_SAMPLES: f64 = (1u32 << 24) as f64;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("`{field}` = {value} is invalid: it must be {requirement}")]
 pub struct InvalidField {
-    /// The field, e.g. `solver.max_flat_iterations`.
+    /// The field, e.g. `solver.flat.max_iterations`.
     pub field: String,
     /// The value as written (numbers with a sane precision).
     pub value: String,
@@ -344,7 +344,7 @@ impl Scenario {
     /// - `start.yaw`, `goal.yaw`: finite, |·| ≤ 10⁶ rad — a yaw is an angle: the planner aims at
     ///   the heading start.yaw + goal.yaw modulo 2π, turning by the wrapped change in (−π, π];
     /// - `start.v`, `goal.v`: |·| ≤ 100 m/s; `start.omega`, `goal.omega`: |·| ≤ 100 rad/s;
-    /// - `solver.max_iterations`, `solver.max_flat_iterations`: 1 ..= 10 000;
+    /// - `solver.max_iterations`, `solver.flat.max_iterations`: 1 ..= 10 000;
     /// - `vehicle.actuation.slip`: fractions in [0, 1), below 1 up to a 30° slope;
     /// - `vehicle.settle`: positive finite tolerances, at least one iteration
     ///   (`SettleOptions::validate`), the error naming e.g. `vehicle.settle.tolerance_m`;
@@ -368,8 +368,8 @@ impl Scenario {
         for (field, value) in [
             ("solver.max_iterations", self.solver.max_iterations),
             (
-                "solver.max_flat_iterations",
-                self.solver.max_flat_iterations,
+                "solver.flat.max_iterations",
+                self.solver.flat.max_iterations,
             ),
         ] {
             if !(1..=MAX_SOLVER_ITERATIONS).contains(&value) {

@@ -305,10 +305,10 @@ fn closed_form_generator() -> Generator<RockerBogie, Actuation> {
 #[test]
 fn fast_flat_solves_on_the_closed_form_model_and_the_default_on_the_simulator() {
     assert_eq!(
-        GeneratorOptions::fast_flat().flat_model,
+        GeneratorOptions::fast_flat().flat.model,
         FlatModel::ClosedForm
     );
-    assert_eq!(GeneratorOptions::default().flat_model, FlatModel::Simulated);
+    assert_eq!(GeneratorOptions::default().flat.model, FlatModel::Simulated);
 }
 
 #[test]
@@ -386,9 +386,10 @@ fn closed_form_and_simulated_flat_solves_agree_to_the_simulators_error() {
     let mut closed = closed_form_generator();
     let mut simulated = closed_form_generator();
     simulated
-        .set_options(GeneratorOptions {
-            flat_model: FlatModel::Simulated,
-            ..GeneratorOptions::fast_flat()
+        .set_options({
+            let mut o = GeneratorOptions::fast_flat();
+            o.flat.model = FlatModel::Simulated;
+            o
         })
         .unwrap();
     let a = closed.solve_flat(&origin(1.0), &goal).unwrap();

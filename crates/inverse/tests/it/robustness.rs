@@ -72,7 +72,7 @@ proptest! {
         let mut g = ideal();
         let mut options = g.options().clone();
         options.max_iterations = MAX_ITERATIONS;
-        options.max_flat_iterations = MAX_FLAT_ITERATIONS;
+        options.flat.max_iterations = MAX_FLAT_ITERATIONS;
         g.set_options(options).unwrap();
         let tolerances = g.options().tolerances;
         let flat = roughtraj_terrain::Plane::FLAT;

@@ -174,9 +174,9 @@ fn mirrored_nodes_are_solved_too_and_equal_the_mirror_images() {
     .unwrap();
     let o = p.flat_generator().options();
     let mut tol = o.tolerances;
-    tol.x_m *= 20.0 * o.flat_tolerance_factor;
-    tol.y_m *= 20.0 * o.flat_tolerance_factor;
-    tol.yaw_rad *= 20.0 * o.flat_tolerance_factor;
+    tol.x_m *= 20.0 * o.flat.tolerance_factor;
+    tol.y_m *= 20.0 * o.flat.tolerance_factor;
+    tol.yaw_rad *= 20.0 * o.flat.tolerance_factor;
     let mut mirrored = 0;
     for (k, c) in t.cells.iter().enumerate() {
         if c.source != CellSource::Mirror || !c.converged() {

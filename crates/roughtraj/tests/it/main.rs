@@ -149,3 +149,49 @@ fn non_converging_plans_carry_the_best_iterate() {
         other => panic!("expected NotConverged, got {other:?}"),
     }
 }
+
+#[test]
+fn solver_keys_stay_flat_in_files_and_fill_the_nested_flat_options() {
+    let text = format!(
+        "{CRATER_TOML}\n[solver]\nmax_flat_iterations = 7\nflat_fd_effect = 1e-5\nflat_tolerance_factor = 0.5\nflat_integrator = \"rk4\"\nflat_max_step_m = 0.3\nflat_model = \"closed_form\"\nmax_iterations = 9\n"
+    );
+    let scenario = Scenario::from_toml_str(&text, Path::new("s.toml")).unwrap();
+    let o = &scenario.solver;
+    assert_eq!(o.flat.max_iterations, 7);
+    assert_eq!(o.flat.fd_effect, 1e-5);
+    assert_eq!(o.flat.tolerance_factor, 0.5);
+    assert_eq!(o.flat.integrator, Some(roughtraj::forward::Integrator::Rk4));
+    assert_eq!(o.flat.max_step_m, Some(0.3));
+    assert_eq!(o.flat.model, roughtraj::inverse::FlatModel::ClosedForm);
+    assert_eq!(o.max_iterations, 9);
+    // Written back with the same flat keys, and read again to the same options.
+    let written = scenario.to_toml_string().unwrap();
+    assert!(written.contains("max_flat_iterations = 7"), "{written}");
+    assert!(
+        written.contains("flat_model = \"closed_form\""),
+        "{written}"
+    );
+    assert_eq!(
+        Scenario::from_toml_str(&written, Path::new("w.toml")).unwrap(),
+        scenario
+    );
+    // The nested name is not a file key.
+    let nested = format!("{CRATER_TOML}\n[solver.flat]\nmax_iterations = 7\n");
+    assert!(Scenario::from_toml_str(&nested, Path::new("n.toml")).is_err());
+}
+
+#[test]
+fn every_example_scenario_loads() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let mut loaded = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        if path.extension().is_some_and(|e| e == "toml") && text.contains("[start]") {
+            let scenario = Scenario::from_path(&path).unwrap();
+            scenario.validate().unwrap();
+            loaded += 1;
+        }
+    }
+    assert!(loaded >= 5, "{loaded} example scenarios");
+}
