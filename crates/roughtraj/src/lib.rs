@@ -64,7 +64,8 @@ use roughtraj_terrain::{Terrain, TerrainBuildError};
 
 pub use hazards::{HazardRejection, HazardReport};
 pub use scenario::{
-    InvalidField, Preset, Scenario, ScenarioError, Start, VehicleSpec, line_column, toml_field_line,
+    CRATER_TOML, InvalidField, Preset, Scenario, ScenarioError, Start, VehicleSpec, line_column,
+    toml_field_line,
 };
 pub use vehicle::{SharedSuspension, Vehicle};
 

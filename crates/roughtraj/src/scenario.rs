@@ -146,6 +146,10 @@ impl VehicleSpec {
     }
 }
 
+/// The paper's §6.1 crater scenario file: `examples/crater.toml`, bundled with the crate (a
+/// test pins the copy equal to the example) so that [`Scenario::crater_demo`] is that file.
+pub const CRATER_TOML: &str = include_str!("../scenarios/crater.toml");
+
 /// A complete planning problem, as read from a TOML or JSON file.
 ///
 /// ```toml
@@ -435,40 +439,14 @@ impl Scenario {
         }
     }
 
-    /// The paper's §6.1 crater example (see the crate docs): a crater of radius 4.5 m centred
-    /// 1.0 m ahead and 0.5 m left of the start, depth 1.5 m, rim height 0.4 m, rim width 1.0 m;
-    /// Rocky 7 with ideal actuators; start at the origin at 1 m/s; goal (3.0, 5.0) m, yaw 1.0 rad,
-    /// v_f = 1 m/s, ω_f = 0.
+    /// The paper's §6.1 crater example, read from [`CRATER_TOML`] (the bundled copy of
+    /// `examples/crater.toml`): a crater of radius 4.5 m centred 1.0 m ahead and 0.5 m left of
+    /// the start, depth 1.5 m, rim height 0.4 m, rim width 1.0 m; Rocky 7 with ideal actuators;
+    /// start at the origin at 1 m/s; goal (3.0, 5.0) m, yaw 1.0 rad, v_f = 1 m/s, ω_f = 0.
     pub fn crater_demo() -> Self {
-        Self {
-            terrain: TerrainSpec::Crater {
-                cx: 1.0,
-                cy: 0.5,
-                radius: 4.5,
-                depth: 1.5,
-                rim_height: 0.4,
-                rim_width: 1.0,
-            },
-            vehicle: VehicleSpec {
-                preset: Some(Preset::Rocky7),
-                ..VehicleSpec::default()
-            },
-            start: Start {
-                x: 0.0,
-                y: 0.0,
-                yaw: 0.0,
-                v: 1.0,
-                omega: 0.0,
-            },
-            goal: Goal {
-                x: 3.0,
-                y: 5.0,
-                yaw: 1.0,
-                v: 1.0,
-                omega: 0.0,
-            },
-            solver: GeneratorOptions::default(),
-        }
+        Self::from_toml_str(CRATER_TOML, Path::new("crater.toml")).expect(
+            "invariant: the bundled crater scenario (a copy of examples/crater.toml) parses",
+        )
     }
 
     /// The crater demo for another vehicle: every length of the crater and the goal of

@@ -22,6 +22,11 @@ fn the_documented_crater_scenario_is_the_built_in_demo() {
 }
 
 #[test]
+fn the_crates_bundled_crater_file_is_the_example_file() {
+    assert_eq!(roughtraj::CRATER_TOML, CRATER_TOML);
+}
+
+#[test]
 fn scenarios_round_trip_through_toml_and_json() {
     let demo = Scenario::crater_demo();
     let toml_text = demo.to_toml_string().unwrap();
