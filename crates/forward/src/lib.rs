@@ -72,6 +72,3 @@ pub use simulate::{
 };
 pub use tangent::TerminalJacobian;
 
-pub use roughtraj_actuator as actuator;
-pub use roughtraj_suspension as suspension;
-pub use roughtraj_terrain as terrain;

@@ -102,4 +102,3 @@ pub use solution::{
     observed_order,
 };
 
-pub use roughtraj_forward as forward;

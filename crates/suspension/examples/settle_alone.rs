@@ -2,7 +2,7 @@
 //!
 //! Run: `cargo run -p roughtraj-suspension --example settle_alone`
 
-use roughtraj_suspension::terrain::{Domain, Terrain, TerrainError, TerrainSample};
+use roughtraj_terrain::{Domain, Terrain, TerrainError, TerrainSample};
 use roughtraj_suspension::{
     ContactModel, PlanarPose, RockerBogie, SettleError, SettleOptions, Settler, Suspension,
 };

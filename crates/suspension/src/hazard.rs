@@ -35,7 +35,7 @@
 //! # Example
 //! ```
 //! use roughtraj_suspension::hazard::{self, BodyGeometry, HazardOptions};
-//! use roughtraj_suspension::terrain::Plane;
+//! use roughtraj_terrain::Plane;
 //! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
 //!
 //! let rover = RockerBogie::rocky7();

@@ -69,7 +69,7 @@
 //! # Example
 //! ```
 //! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
-//! use roughtraj_suspension::terrain::Plane;
+//! use roughtraj_terrain::Plane;
 //!
 //! let mut settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default());
 //! let ground = Plane { height: 0.0, slope_x: 0.1, slope_y: 0.0 }; // 10 % uphill along +x
@@ -102,8 +102,6 @@ mod rocker_bogie;
 mod settle;
 mod square;
 mod suspension;
-
-pub use roughtraj_terrain as terrain;
 
 pub use contact::ContactModel;
 pub use error::{GeometryError, SettleError, StopReason};

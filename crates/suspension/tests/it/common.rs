@@ -2,7 +2,7 @@
 //! contact search. Nothing here calls the crate's geometry or contact code.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use roughtraj_suspension::terrain::{Domain, Terrain, TerrainError, TerrainSample};
+use roughtraj_terrain::{Domain, Terrain, TerrainError, TerrainSample};
 use roughtraj_testkit::SeededRng;
 
 /// One `A·sin(kx·x + px)·cos(ky·y + py)` term.

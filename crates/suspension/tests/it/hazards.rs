@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use roughtraj_suspension::hazard::{
     self, BodyGeometry, CollisionBox, HazardOptions, box_clearance, stability_margin,
 };
-use roughtraj_suspension::terrain::{Bump, Domain, Plane, Sum, Terrain, Transformed};
+use roughtraj_terrain::{Bump, Domain, Plane, Sum, Terrain, Transformed};
 use roughtraj_suspension::{
     Configuration, ContactModel, PlanarPose, RigidChassis, RockerBogie, SettleOptions, Settler,
     Suspension,

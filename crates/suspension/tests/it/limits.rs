@@ -8,7 +8,7 @@
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use roughtraj_suspension::terrain::{Domain, Terrain, TerrainError, TerrainSample};
+use roughtraj_terrain::{Domain, Terrain, TerrainError, TerrainSample};
 use roughtraj_suspension::{
     Configuration, ContactModel, JointLimit, PlanarPose, RigidChassis, RockerBogie,
     RockerBogieGeometry, SettleOptions, Settler, Suspension,

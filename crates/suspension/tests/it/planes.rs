@@ -1,7 +1,7 @@
 //! Flat and tilted planes: closed forms.
 
 use nalgebra::Vector3;
-use roughtraj_suspension::terrain::Plane;
+use roughtraj_terrain::Plane;
 use roughtraj_suspension::{
     ContactModel, PlanarPose, RigidChassis, RockerBogie, SettleOptions, Settler,
 };

@@ -5,7 +5,7 @@
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use roughtraj_suspension::terrain::{Crater, Terrain};
+use roughtraj_terrain::{Crater, Terrain};
 use roughtraj_suspension::{
     Configuration, ContactModel, PlanarPose, RigidChassis, RockerBogie, SettleOptions, Settler,
     StateDerivative, Suspension,

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use roughtraj_suspension::terrain::{Domain, Plane, Terrain, TerrainError, TerrainSample};
+use roughtraj_terrain::{Domain, Plane, Terrain, TerrainError, TerrainSample};
 use roughtraj_suspension::{
     Configuration, ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler,
 };

@@ -2,7 +2,7 @@
 //! front bogie, the shared Rocky 7 oracle through the file.
 
 use roughtraj_actuator::{ActuationModel, WheelLayout};
-use roughtraj_suspension::terrain::TerrainSpec;
+use roughtraj_terrain::TerrainSpec;
 use roughtraj_suspension::{
     ContactModel, MAX_JOINTS, MAX_WHEELS, PlanarPose, RockerBogie, RockerBogieGeometry,
     SettleOptions, Settler, Suspension, WheelFrame,
