@@ -372,7 +372,7 @@ impl Scenario {
         for (field, value) in [
             ("solver.max_iterations", self.solver.max_iterations),
             (
-                "solver.flat.max_iterations",
+                "solver.max_flat_iterations",
                 self.solver.flat.max_iterations,
             ),
         ] {
