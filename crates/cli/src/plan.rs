@@ -869,7 +869,7 @@ pub fn run(args: &PlanArgs, limits: &ReadLimits) -> Result<(), CliError> {
 
 #[cfg(test)]
 mod tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    #![allow(clippy::unwrap_used, clippy::panic)]
 
     use super::*;
 

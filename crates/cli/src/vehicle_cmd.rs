@@ -511,10 +511,14 @@ fn draw_views<DB: DrawingBackend>(
     if let Some(g) = &model.rocker_bogie {
         // The left side's links at the settled joint angles, in RockerBogie's own terms.
         let s = &g.left;
-        let (rho, beta) = (
-            c.joints().first().copied().unwrap_or(0.0),
-            c.joints().get(2).copied().unwrap_or(0.0),
-        );
+        // A rocker-bogie's joints: rocker left, rocker right, bogie left, bogie right.
+        let joint = |k: usize| {
+            c.joints()
+                .get(k)
+                .copied()
+                .expect("invariant: a rocker-bogie configuration has its four joint angles")
+        };
+        let (rho, beta) = (joint(0), joint(2));
         let ry = |a: f64, v: [f64; 3]| {
             let (sn, cs) = a.sin_cos();
             [cs * v[0] + sn * v[2], v[1], -sn * v[0] + cs * v[2]]

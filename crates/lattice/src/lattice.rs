@@ -546,7 +546,9 @@ impl LatticeProblem {
             .into_par_iter()
             .map(|h| {
                 let a = &self.assignments[h];
-                let kept = kept_by_rep[a.representative].as_deref().unwrap_or(&[]);
+                let kept = kept_by_rep[a.representative]
+                    .as_deref()
+                    .expect("invariant: every representative heading was solved above");
                 let mut sim = self.flat_simulator()?;
                 let mut out = Vec::with_capacity(kept.len());
                 // The forward motions, kept for the reverse primitives' check.

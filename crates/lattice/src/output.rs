@@ -176,11 +176,11 @@ pub fn sbpl_mprim(lattice: &Lattice) -> Result<String, LatticeError> {
         format_args!("totalnumberofprimitives: {}\n", lattice.primitives.len()),
     );
     let mut id_in_heading = 0usize;
-    let mut last_heading = usize::MAX;
+    let mut last_heading = None;
     for p in &lattice.primitives {
-        if p.start_angle_index != last_heading {
+        if last_heading != Some(p.start_angle_index) {
             id_in_heading = 0;
-            last_heading = p.start_angle_index;
+            last_heading = Some(p.start_angle_index);
         }
         w(&mut s, format_args!("primID: {id_in_heading}\n"));
         w(

@@ -38,7 +38,6 @@ impl Vehicle {
     /// slip (the paper's §6.1 set-up), disc contact, the default forward model (RK4, steps of
     /// at most 20 cm, half a grid cell, 0.4 of the shortest actuator time constant:
     /// `SimOptions::default`).
-    #[allow(clippy::expect_used)]
     pub fn rocky7() -> Self {
         // The embedded file is tested to build (and to equal the built-in geometry).
         Self::preset("rocky7").expect("invariant: the embedded rocky7 preset is valid")
