@@ -144,32 +144,25 @@ impl Bar {
     }
 }
 
-/// Today's date as YYYY-MM-DD (UTC; `SOURCE_DATE_EPOCH` overrides the clock, for reproducible
-/// files).
+/// Today's date as YYYY-MM-DD (UTC; `SOURCE_DATE_EPOCH`, seconds since 1970, overrides the
+/// clock, for reproducible files; a value that is not a representable date is ignored like an
+/// unparsable one).
 pub fn today() -> String {
-    let secs = std::env::var("SOURCE_DATE_EPOCH")
+    let epoch = std::env::var("SOURCE_DATE_EPOCH")
         .ok()
         .and_then(|s| s.parse::<i64>().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs() as i64)
-        });
-    civil_date(secs.div_euclid(86_400))
+        .and_then(date_of);
+    epoch
+        .unwrap_or_else(|| time::OffsetDateTime::now_utc().date())
+        .to_string()
 }
 
-/// The proleptic Gregorian date of a day count since 1970-01-01 (H. Hinnant's algorithm).
-fn civil_date(days: i64) -> String {
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}")
+/// The UTC date `secs` seconds after 1970-01-01 (None beyond the `time` crate's range, years
+/// ±9999).
+fn date_of(secs: i64) -> Option<time::Date> {
+    time::OffsetDateTime::from_unix_timestamp(secs)
+        .ok()
+        .map(|t| t.date())
 }
 
 /// Runs `roughtraj lattice`.
@@ -672,9 +665,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn civil_dates_match_known_days() {
-        assert_eq!(civil_date(0), "1970-01-01");
-        assert_eq!(civil_date(19_723), "2024-01-01");
-        assert_eq!(civil_date(11_016), "2000-02-29");
+    fn dates_of_known_days() {
+        let day = |d: i64| date_of(d * 86_400).unwrap().to_string();
+        assert_eq!(day(0), "1970-01-01");
+        assert_eq!(day(19_723), "2024-01-01");
+        assert_eq!(day(11_016), "2000-02-29");
+        assert_eq!(date_of(-1).unwrap().to_string(), "1969-12-31");
+        assert_eq!(date_of(i64::MAX), None);
     }
 }
