@@ -71,4 +71,3 @@ pub use simulate::{
     VehicleState, wrap_angle,
 };
 pub use tangent::TerminalJacobian;
-

@@ -101,4 +101,3 @@ pub use solution::{
     FlatMiss, FlatMissError, IntegrationEstimate, IterationSummary, Plan, StageSummary,
     observed_order,
 };
-

@@ -2,10 +2,10 @@
 //!
 //! Run: `cargo run -p roughtraj-suspension --example settle_alone`
 
-use roughtraj_terrain::{Domain, Terrain, TerrainError, TerrainSample};
 use roughtraj_suspension::{
     ContactModel, PlanarPose, RockerBogie, SettleError, SettleOptions, Settler, Suspension,
 };
+use roughtraj_terrain::{Domain, Terrain, TerrainError, TerrainSample};
 
 /// h(x, y) = 0.08·sin(1.3x + 0.5)·cos(0.9y − 0.2) + 0.04·cos(2.7y + 1.1), metres.
 #[derive(Debug)]

@@ -2,11 +2,11 @@
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use roughtraj_terrain::{Domain, Plane, Terrain, TerrainError, TerrainSample};
 use roughtraj_suspension::{
     Configuration, ContactModel, GeometryError, JointLimit, PlanarPose, RigidChassis, RockerBogie,
     RockerBogieGeometry, SettleError, SettleOptions, Settler, StopReason, Suspension,
 };
+use roughtraj_terrain::{Domain, Plane, Terrain, TerrainError, TerrainSample};
 
 use crate::common::Waves;
 

@@ -6,11 +6,11 @@ use nalgebra::Vector3;
 use roughtraj_suspension::hazard::{
     self, BodyGeometry, CollisionBox, HazardOptions, box_clearance, stability_margin,
 };
-use roughtraj_terrain::{Bump, Domain, Plane, Sum, Terrain, Transformed};
 use roughtraj_suspension::{
     Configuration, ContactModel, PlanarPose, RigidChassis, RockerBogie, SettleOptions, Settler,
     Suspension,
 };
+use roughtraj_terrain::{Bump, Domain, Plane, Sum, Terrain, Transformed};
 
 use crate::common::{Waves, attitude, brute_force_contact, rocky7_world_wheels};
 use roughtraj_testkit::SeededRng;

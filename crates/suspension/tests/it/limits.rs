@@ -8,11 +8,11 @@
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use roughtraj_terrain::{Domain, Terrain, TerrainError, TerrainSample};
 use roughtraj_suspension::{
     Configuration, ContactModel, JointLimit, PlanarPose, RigidChassis, RockerBogie,
     RockerBogieGeometry, SettleOptions, Settler, Suspension,
 };
+use roughtraj_terrain::{Domain, Terrain, TerrainError, TerrainSample};
 
 use crate::common::{Waves, WorldWheel, attitude, rocky7_world_wheels};
 

@@ -1,10 +1,10 @@
 //! Flat and tilted planes: closed forms.
 
 use nalgebra::Vector3;
-use roughtraj_terrain::Plane;
 use roughtraj_suspension::{
     ContactModel, PlanarPose, RigidChassis, RockerBogie, SettleOptions, Settler,
 };
+use roughtraj_terrain::Plane;
 
 use crate::common::{attitude, brute_force_contact, rocky7_world_wheels};
 

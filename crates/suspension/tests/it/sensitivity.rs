@@ -5,11 +5,11 @@
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use roughtraj_terrain::{Crater, Terrain};
 use roughtraj_suspension::{
     Configuration, ContactModel, PlanarPose, RigidChassis, RockerBogie, SettleOptions, Settler,
     StateDerivative, Suspension,
 };
+use roughtraj_terrain::{Crater, Terrain};
 
 use crate::common::Waves;
 

@@ -3,10 +3,10 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use roughtraj_terrain::{Domain, Plane, Terrain, TerrainError, TerrainSample};
 use roughtraj_suspension::{
     Configuration, ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler,
 };
+use roughtraj_terrain::{Domain, Plane, Terrain, TerrainError, TerrainSample};
 
 use crate::common::{Waves, brute_force_contact, rocky7_world_wheels};
 

@@ -2,11 +2,11 @@
 //! front bogie, the shared Rocky 7 oracle through the file.
 
 use roughtraj_actuator::{ActuationModel, WheelLayout};
-use roughtraj_terrain::TerrainSpec;
 use roughtraj_suspension::{
     ContactModel, MAX_JOINTS, MAX_WHEELS, PlanarPose, RockerBogie, RockerBogieGeometry,
     SettleOptions, Settler, Suspension, WheelFrame,
 };
+use roughtraj_terrain::TerrainSpec;
 use roughtraj_vehicle::{LAYOUT_TOLERANCE_M, SteeringKind, preset, presets};
 
 fn frames(s: &dyn Suspension, q: [f64; 3], steer: [f64; 6]) -> [WheelFrame; MAX_WHEELS] {
