@@ -9,7 +9,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use roughtraj_forward::StartState;
-use roughtraj_inverse::{FlatModel, Generator, Goal, InverseError, Stage};
+use roughtraj_inverse::{FlatModel, Generator, Goal, InverseError, StageSummary};
 use roughtraj_lattice::lut::Lut;
 use roughtraj_lattice::{LatticeProblem, LatticeSpec, NoProgress};
 
@@ -136,7 +136,7 @@ where
     S: roughtraj_suspension::Suspension + Clone,
     A: roughtraj_actuator::ActuationModel,
 {
-    let r: Result<Stage, InverseError> = g.solve_flat_from(start, goal, seed);
+    let r: Result<StageSummary, InverseError> = g.solve_flat_from(start, goal, seed);
     match r {
         Ok(s) => (s.converged(), s.iterations),
         Err(InverseError::NotConverged { iterations, .. }) => (false, iterations),
@@ -147,7 +147,7 @@ where
 /// Builds the table with `model` and solves the goal set with every policy on one thread.
 pub fn run(model: FlatModel) -> Result<ModelStudy, ExperimentError> {
     let mut spec = LatticeSpec::from_toml_str(TABLE_SPEC, "lut-experiment.toml".as_ref())?;
-    spec.solver.flat_model = model;
+    spec.solver.flat.model = model;
     let problem = LatticeProblem::new(spec, Path::new("."))?;
     let t0 = Instant::now();
     let table = Lut::build(&problem, &NoProgress)?;

@@ -342,7 +342,7 @@ pub fn settle_plan(data: &[u8]) {
     scenario.start = start;
     scenario.goal = goal;
     scenario.solver.max_iterations = 6;
-    scenario.solver.max_flat_iterations = 12;
+    scenario.solver.flat.max_iterations = 12;
     if scenario.validate().is_err() {
         return;
     }
@@ -351,7 +351,7 @@ pub fn settle_plan(data: &[u8]) {
         return;
     };
     // A failure (not converged, off the map…) is a typed error: nothing more to check.
-    if let Ok(solution) = planner.plan(&start, &goal) {
+    if let Ok(solution) = planner.plan(&roughtraj::PlanRequest::new(start.state(), goal)) {
         let t = &scenario.solver.tolerances;
         let e = solution.error();
         assert!(

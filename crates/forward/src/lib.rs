@@ -71,7 +71,3 @@ pub use simulate::{
     Trajectory, VehicleState, wrap_angle,
 };
 pub use tangent::TerminalJacobian;
-
-pub use roughtraj_actuator as actuator;
-pub use roughtraj_suspension as suspension;
-pub use roughtraj_terrain as terrain;

@@ -16,8 +16,8 @@ use crate::planar::FlatModel;
 use crate::problem::KnownEvaluation;
 use crate::stage::{KnownStart, StageConfig, newton_stage};
 use crate::{
-    FlatMiss, GeneratorOptions, IntegrationEstimate, InverseError, JacobianStrategy, Solution,
-    SpeedFreedom, Stage, StageKind, observed_order,
+    FlatMiss, FlatMissError, GeneratorOptions, IntegrationEstimate, InverseError, JacobianStrategy,
+    Plan, SpeedFreedom, StageKind, StageSummary, observed_order,
 };
 
 /// The hint for a failed forward plan to a goal behind the start: a cubic yaw-rate profile
@@ -104,7 +104,11 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
     }
 
     /// Solves the flat, ideal-actuator problem only (seeded by the closed-form guess).
-    pub fn solve_flat(&mut self, start: &StartState, goal: &Goal) -> Result<Stage, InverseError> {
+    pub fn solve_flat(
+        &mut self,
+        start: &StartState,
+        goal: &Goal,
+    ) -> Result<StageSummary, InverseError> {
         self.solve_flat_from(start, goal, None)
     }
 
@@ -121,7 +125,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         start: &StartState,
         goal: &Goal,
         initial: Option<&[f64]>,
-    ) -> Result<Stage, InverseError> {
+    ) -> Result<StageSummary, InverseError> {
         check_inputs(start, goal)?;
         let o = &self.options;
         if let Some(p) = initial {
@@ -188,7 +192,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         start: &StartState,
         goal: &Goal,
         controls: PolynomialControls,
-    ) -> Result<Stage, InverseError> {
+    ) -> Result<StageSummary, InverseError> {
         let o = &self.options;
         let components: Vec<Component> = o
             .constraints
@@ -205,10 +209,10 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             &mut tolerances.yaw_rad,
             &mut tolerances.omega_rad_s,
         ] {
-            *t *= o.flat_tolerance_factor;
+            *t *= o.flat.tolerance_factor;
         }
-        let (fd, iters) = (o.flat_fd_effect, o.max_flat_iterations);
-        if o.flat_model == FlatModel::ClosedForm {
+        let (fd, iters) = (o.flat.fd_effect, o.flat.max_iterations);
+        if o.flat.model == FlatModel::ClosedForm {
             return crate::planar::solve_flat_stage(
                 goal,
                 &components,
@@ -246,7 +250,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         terrain: &T,
         start: &StartState,
         goal: &Goal,
-    ) -> Result<Solution, InverseError> {
+    ) -> Result<Plan, InverseError> {
         self.generate_from(terrain, start, goal, None)
     }
 
@@ -261,24 +265,24 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         start: &StartState,
         goal: &Goal,
         initial: Option<&[f64]>,
-    ) -> Result<Solution, InverseError> {
+    ) -> Result<Plan, InverseError> {
         let flat = self.solve_flat_from(start, goal, initial)?;
         if !flat.converged() && flat.error.distance() > FLAT_SEED_MAX_MISS * goal.distance() {
             // A flat solution this far off is no seed; report it rather than chase it in 3D.
             let trajectory = self
                 .flat
                 .simulate_trajectory(&Plane::FLAT, start, &flat.controls, None)
-                .map_err(|source| InverseError::Start {
+                .map_err(|source| InverseError::FinalSimulation {
                     stage: StageKind::Flat,
                     source: Box::new(source),
                 })?;
             let iterations = flat.iterations;
             let termination = flat.termination;
-            let best = Solution {
+            let best = Plan {
                 stage: flat.clone(),
                 flat,
                 flat_miss: None,
-                flat_miss_error: Some("the flat solve did not converge".to_string()),
+                flat_miss_error: Some(FlatMissError::FlatNotConverged),
                 trajectory,
                 integration: None,
             };
@@ -311,7 +315,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         let (flat_miss, flat_miss_error, drive_jacobian) =
             match self.drive(terrain, start, goal, &controls) {
                 Ok((m, j)) => (Some(m), None, j),
-                Err(e) => (None, Some(e.to_string()), None),
+                Err(e) => (None, Some(FlatMissError::Drive(e)), None),
             };
         let (stage, trajectory) = if o.flat_only {
             let mut s = flat.clone();
@@ -370,7 +374,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
             None => self
                 .full
                 .simulate_trajectory(terrain, start, &stage.controls, None)
-                .map_err(|source| InverseError::Start {
+                .map_err(|source| InverseError::FinalSimulation {
                     stage: StageKind::Full,
                     source: Box::new(source),
                 })?,
@@ -382,7 +386,7 @@ impl<S: Suspension + Clone, A: ActuationModel> Generator<S, A> {
         } else {
             None
         };
-        let solution = Solution {
+        let solution = Plan {
             flat,
             flat_miss,
             flat_miss_error,

@@ -52,7 +52,7 @@
 //! ideal-actuator (2D) solve → the full 3D solve seeded from the 2D answer. The result also
 //! reports where the 2D answer would have taken the vehicle on the real terrain ([`FlatMiss`]),
 //! the paper's headline number. The flat solve runs on the flat simulator by default, or with
-//! [`FlatModel::ClosedForm`] (the default of `GeneratorOptions::fast_flat`) on the closed-form
+//! [`FlatModel::ClosedForm`] (`GeneratorOptions::flat.model`; the default of `GeneratorOptions::fast_flat`) on the closed-form
 //! flat model of [`planar`]: continuous time, Gauss–Legendre quadrature, analytic Jacobian.
 //!
 //! Converged means every constrained terminal component within its tolerance (defaults 1 mm,
@@ -97,11 +97,10 @@ pub use error::{InverseError, StageKind};
 pub use generate::Generator;
 pub use goal::{Component, Constraints, Goal, TerminalError, Tolerances};
 pub use guess::{FlatGuess, arc_length_heuristic, flat_guess};
-pub use options::{GeneratorOptions, JacobianStrategy, SpeedFreedom};
+pub use options::{FlatStageOptions, GeneratorOptions, JacobianStrategy, SpeedFreedom};
 pub use planar::FlatModel;
 pub use roughtraj_newton::Termination;
 pub use solution::{
-    FlatMiss, IntegrationEstimate, IterationSummary, Solution, Stage, observed_order,
+    FlatMiss, FlatMissError, IntegrationEstimate, IterationSummary, Plan, StageSummary,
+    observed_order,
 };
-
-pub use roughtraj_forward as forward;

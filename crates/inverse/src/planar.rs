@@ -46,7 +46,7 @@
 //! so the flat stage of `generate`) run Newton on this model with its analytic Jacobian — the
 //! same residuals (start frame, yaw wrapped), tolerances, trust limit and line search as the
 //! simulated flat model — on roughtraj-newton's fixed-size solver for the paper's 4×4 system
-//! and its dense solver otherwise. The returned [`Stage`] has the same fields:
+//! and its dense solver otherwise. The returned [`StageSummary`] has the same fields:
 //! `simulations` counts model evaluations, `exact_jacobians` the analytic Jacobians.
 
 use std::sync::LazyLock;
@@ -60,7 +60,7 @@ use roughtraj_newton::{
 
 use crate::goal::{Component, Goal, TerminalError, Tolerances};
 use crate::problem::MAX_CONSTRAINTS;
-use crate::{InverseError, IterationSummary, Stage, StageKind};
+use crate::{InverseError, IterationSummary, StageSummary};
 
 /// The model the flat (2D) stage solves on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -102,7 +102,7 @@ impl Default for Quadrature {
 #[derive(Debug, thiserror::Error)]
 pub enum PlanarError {
     /// The controls rejected the parameters (non-finite, wrong count, duration not positive).
-    #[error("the controls rejected the parameters: {0}")]
+    #[error("the controls rejected the parameters")]
     Controls(#[from] ForwardError),
     /// The heading turns so fast that even the largest panel count leaves the error bound above
     /// the tolerance.
@@ -754,7 +754,7 @@ pub(crate) fn solve_flat_stage(
     tolerances: &Tolerances,
     controls: PolynomialControls,
     max_iterations: usize,
-) -> Result<Stage, InverseError> {
+) -> Result<StageSummary, InverseError> {
     let n = controls.params().len();
     let m = components.len().min(MAX_CONSTRAINTS);
     let mut options = SolverOptions::new(components.iter().map(|c| tolerances.of(*c)).collect());
@@ -782,9 +782,8 @@ pub(crate) fn solve_flat_stage(
     let xy = IterationSummary::position_indices(components);
     let mut history: Vec<IterationSummary> = Vec::with_capacity(8);
     let observer = |r: &IterationRecord<'_>| history.push(IterationSummary::of(r, xy));
-    let solver_error = |e: roughtraj_newton::OptionsError| InverseError::Solver {
-        stage: StageKind::Flat,
-        message: e.to_string(),
+    let solver_error = |e: roughtraj_newton::OptionsError| InverseError::FlatModelSolver {
+        source: Box::new(e.into()),
     };
     let mut p = [0.0; MAX_PARAMS];
     p[..n].copy_from_slice(controls.params());
@@ -805,9 +804,8 @@ pub(crate) fn solve_flat_stage(
             return Err(InverseError::FlatModel { source });
         }
         Err(e) => {
-            return Err(InverseError::Solver {
-                stage: StageKind::Flat,
-                message: e.to_string(),
+            return Err(InverseError::FlatModelSolver {
+                source: Box::new(e),
             });
         }
     };
@@ -825,7 +823,7 @@ pub(crate) fn solve_flat_stage(
         .map_err(|source| InverseError::FlatModel {
             source: PlanarError::Controls(source),
         })?;
-    Ok(Stage {
+    Ok(StageSummary {
         termination: report.termination,
         iterations: report.iterations,
         simulations: problem.evaluations,

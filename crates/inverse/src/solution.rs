@@ -1,7 +1,7 @@
 //! What a solve returns: the stages' reports, the 2D miss, the integration-error estimate and
 //! the solution.
 
-use roughtraj_forward::{Integrator, PolynomialControls, Trajectory};
+use roughtraj_forward::{ForwardError, Integrator, PolynomialControls, Trajectory};
 use roughtraj_newton::{IterationRecord, Termination};
 
 use crate::goal::{Component, TerminalError};
@@ -23,7 +23,7 @@ pub struct IterationSummary {
 
 /// The outcome of one Newton solve (flat or 3D).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Stage {
+pub struct StageSummary {
     /// Why the solver stopped.
     pub termination: Termination,
     /// Newton iterations (accepted steps).
@@ -64,7 +64,7 @@ impl IterationSummary {
     }
 }
 
-impl Stage {
+impl StageSummary {
     /// Whether every constrained component is within tolerance.
     pub fn converged(&self) -> bool {
         self.termination.is_converged()
@@ -82,6 +82,19 @@ pub struct FlatMiss {
     pub percent_of_arc: f64,
     /// The motion itself.
     pub trajectory: Trajectory,
+}
+
+/// Why the flat (2D) solution was not driven over the real terrain ([`Plan::flat_miss`] is
+/// None).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FlatMissError {
+    /// The flat solve did not converge close enough to seed the 3D solve, so its answer was not
+    /// driven.
+    #[error("the flat solve did not converge")]
+    FlatNotConverged,
+    /// The drive failed (e.g. it left the map): the forward model's error.
+    #[error(transparent)]
+    Drive(ForwardError),
 }
 
 /// How far the forward model's terminal posture lies from the continuous-time model's, for the
@@ -116,16 +129,16 @@ pub struct IntegrationEstimate {
 
 /// A generated trajectory.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Solution {
+pub struct Plan {
     /// The flat, ideal-actuator (2D) solve that seeded the 3D solve.
-    pub flat: Stage,
+    pub flat: StageSummary,
     /// The 2D solution driven over the real terrain with the full model (None when that
     /// motion fails, e.g. leaves the map; see `flat_miss_error`).
     pub flat_miss: Option<FlatMiss>,
-    /// Why the 2D solution could not be driven on the terrain, if it could not.
-    pub flat_miss_error: Option<String>,
+    /// Why the 2D solution was not driven on the terrain, if it was not.
+    pub flat_miss_error: Option<FlatMissError>,
     /// The 3D solve (a copy of the flat stage when `flat_only`).
-    pub stage: Stage,
+    pub stage: StageSummary,
     /// The full trajectory of the final controls on the real terrain.
     pub trajectory: Trajectory,
     /// The integration-error estimate of the final controls (None when
@@ -133,7 +146,7 @@ pub struct Solution {
     pub integration: Option<IntegrationEstimate>,
 }
 
-impl Solution {
+impl Plan {
     /// Whether the final controls meet every constrained component within tolerance.
     pub fn converged(&self) -> bool {
         self.stage.converged()

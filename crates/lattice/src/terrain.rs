@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use roughtraj::forward::{ForwardError, StartState};
-use roughtraj::inverse::{Generator, InverseError, Solution};
+use roughtraj::inverse::{Generator, InverseError, Plan};
 use roughtraj::suspension::PlanarPose;
 
 use crate::lattice::{Lattice, LatticeProblem, check_coverage};
@@ -176,7 +176,7 @@ impl LatticeProblem {
             vehicle.simulation,
             self.spec().solver.clone(),
         )
-        .map_err(|e| LatticeError::invalid("solver", e.to_string()))?;
+        .map_err(|e| LatticeError::invalid("solver", roughtraj::error_report(&e)))?;
         let jobs = self.terrain_jobs(lattice);
         let selected = shard.select(jobs.len());
         let res = self.spec().grid.resolution_m;
@@ -216,7 +216,7 @@ impl LatticeProblem {
         job: TerrainJob,
         p: &crate::Primitive,
         start: &StartState,
-        result: Result<Solution, InverseError>,
+        result: Result<Plan, InverseError>,
         res: f64,
     ) -> TerrainRow {
         let mut row = TerrainRow {
@@ -271,9 +271,13 @@ impl LatticeProblem {
             Err(InverseError::Start { source, .. })
                 if matches!(*source, ForwardError::LeftTerrain { .. }) =>
             {
-                (None, TerrainStatus::OffMap, source.to_string())
+                (
+                    None,
+                    TerrainStatus::OffMap,
+                    roughtraj::error_report(&source),
+                )
             }
-            Err(e) => (None, TerrainStatus::Failed, e.to_string()),
+            Err(e) => (None, TerrainStatus::Failed, roughtraj::error_report(&e)),
         };
         row.status = status;
         row.reason = reason;

@@ -12,7 +12,7 @@ use roughtraj_terrain::{Num, ReadLimits, TerrainSpec};
 
 use roughtraj_vehicle::VehicleError;
 
-use crate::{PlanError, Planner, Vehicle};
+use crate::{PlanError, PlanRequest, Planner, Vehicle};
 
 /// The start of a plan: pose in the world and current velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -146,6 +146,10 @@ impl VehicleSpec {
     }
 }
 
+/// The paper's §6.1 crater scenario file: `examples/crater.toml`, bundled with the crate (a
+/// test pins the copy equal to the example) so that [`Scenario::crater_demo`] is that file.
+pub const CRATER_TOML: &str = include_str!("../scenarios/crater.toml");
+
 /// A complete planning problem, as read from a TOML or JSON file.
 ///
 /// ```toml
@@ -197,7 +201,7 @@ pub struct Scenario {
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read scenario file {path}: {source}")]
+    #[error("cannot read scenario file {path}")]
     Io {
         /// The file.
         path: PathBuf,
@@ -225,7 +229,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A value is out of its range (see [`Scenario::validate`]).
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Invalid {
         /// The file.
         path: PathBuf,
@@ -240,7 +244,7 @@ pub enum ScenarioError {
     },
 }
 
-/// Largest `solver.max_iterations` / `solver.max_flat_iterations` accepted: a solve needing more
+/// Largest `solver.max_iterations` / `solver.flat.max_iterations` accepted: a solve needing more
 /// Newton iterations than this is not converging (and each iteration's record is kept).
 pub const MAX_SOLVER_ITERATIONS: usize = 10_000;
 /// Largest |speed| accepted for `start.v`, `goal.v`, m/s.
@@ -261,7 +265,7 @@ pub const MAX_DELAY_SAMPLES: f64 = (1u32 << 24) as f64;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("`{field}` = {value} is invalid: it must be {requirement}")]
 pub struct InvalidField {
-    /// The field, e.g. `solver.max_flat_iterations`.
+    /// The field, e.g. `solver.flat.max_iterations`.
     pub field: String,
     /// The value as written (numbers with a sane precision).
     pub value: String,
@@ -344,7 +348,7 @@ impl Scenario {
     /// - `start.yaw`, `goal.yaw`: finite, |·| ≤ 10⁶ rad — a yaw is an angle: the planner aims at
     ///   the heading start.yaw + goal.yaw modulo 2π, turning by the wrapped change in (−π, π];
     /// - `start.v`, `goal.v`: |·| ≤ 100 m/s; `start.omega`, `goal.omega`: |·| ≤ 100 rad/s;
-    /// - `solver.max_iterations`, `solver.max_flat_iterations`: 1 ..= 10 000;
+    /// - `solver.max_iterations`, `solver.flat.max_iterations`: 1 ..= 10 000;
     /// - `vehicle.actuation.slip`: fractions in [0, 1), below 1 up to a 30° slope;
     /// - `vehicle.settle`: positive finite tolerances, at least one iteration
     ///   (`SettleOptions::validate`), the error naming e.g. `vehicle.settle.tolerance_m`;
@@ -369,7 +373,7 @@ impl Scenario {
             ("solver.max_iterations", self.solver.max_iterations),
             (
                 "solver.max_flat_iterations",
-                self.solver.max_flat_iterations,
+                self.solver.flat.max_iterations,
             ),
         ] {
             if !(1..=MAX_SOLVER_ITERATIONS).contains(&value) {
@@ -435,40 +439,14 @@ impl Scenario {
         }
     }
 
-    /// The paper's §6.1 crater example (see the crate docs): a crater of radius 4.5 m centred
-    /// 1.0 m ahead and 0.5 m left of the start, depth 1.5 m, rim height 0.4 m, rim width 1.0 m;
-    /// Rocky 7 with ideal actuators; start at the origin at 1 m/s; goal (3.0, 5.0) m, yaw 1.0 rad,
-    /// v_f = 1 m/s, ω_f = 0.
+    /// The paper's §6.1 crater example, read from [`CRATER_TOML`] (the bundled copy of
+    /// `examples/crater.toml`): a crater of radius 4.5 m centred 1.0 m ahead and 0.5 m left of
+    /// the start, depth 1.5 m, rim height 0.4 m, rim width 1.0 m; Rocky 7 with ideal actuators;
+    /// start at the origin at 1 m/s; goal (3.0, 5.0) m, yaw 1.0 rad, v_f = 1 m/s, ω_f = 0.
     pub fn crater_demo() -> Self {
-        Self {
-            terrain: TerrainSpec::Crater {
-                cx: 1.0,
-                cy: 0.5,
-                radius: 4.5,
-                depth: 1.5,
-                rim_height: 0.4,
-                rim_width: 1.0,
-            },
-            vehicle: VehicleSpec {
-                preset: Some(Preset::Rocky7),
-                ..VehicleSpec::default()
-            },
-            start: Start {
-                x: 0.0,
-                y: 0.0,
-                yaw: 0.0,
-                v: 1.0,
-                omega: 0.0,
-            },
-            goal: Goal {
-                x: 3.0,
-                y: 5.0,
-                yaw: 1.0,
-                v: 1.0,
-                omega: 0.0,
-            },
-            solver: GeneratorOptions::default(),
-        }
+        Self::from_toml_str(CRATER_TOML, Path::new("crater.toml")).expect(
+            "invariant: the bundled crater scenario (a copy of examples/crater.toml) parses",
+        )
     }
 
     /// The crater demo for another vehicle: every length of the crater and the goal of
@@ -554,6 +532,11 @@ impl Scenario {
     /// The scenario as TOML text.
     pub fn to_toml_string(&self) -> Result<String, toml::ser::Error> {
         toml::to_string_pretty(self)
+    }
+
+    /// The plan request of this scenario: its start state and goal.
+    pub fn request(&self) -> PlanRequest {
+        PlanRequest::new(self.start.state(), self.goal)
     }
 
     /// Builds the planner (terrain files are resolved relative to `base_dir`).

@@ -7,7 +7,7 @@ use roughtraj_inverse::{Goal, InverseError, StageKind, TerminalError, Terminatio
 
 use crate::common::{ideal, origin};
 
-fn check_flat_claim(start: &StartState, goal: &Goal, stage: &roughtraj_inverse::Stage) {
+fn check_flat_claim(start: &StartState, goal: &Goal, stage: &roughtraj_inverse::StageSummary) {
     // re-simulate the returned controls with a fresh flat model, independently of the solver's
     // bookkeeping
     let mut g = ideal();
@@ -72,7 +72,7 @@ proptest! {
         let mut g = ideal();
         let mut options = g.options().clone();
         options.max_iterations = MAX_ITERATIONS;
-        options.max_flat_iterations = MAX_FLAT_ITERATIONS;
+        options.flat.max_iterations = MAX_FLAT_ITERATIONS;
         g.set_options(options).unwrap();
         let tolerances = g.options().tolerances;
         let flat = roughtraj_terrain::Plane::FLAT;

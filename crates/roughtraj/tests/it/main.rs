@@ -1,6 +1,8 @@
 //! Integration tests of the roughtraj facade: scenarios, vehicles, the planner.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+mod batch;
+mod errors;
 mod hazards;
 
 mod vehicles;
@@ -9,7 +11,7 @@ use std::path::Path;
 
 use roughtraj::inverse::InverseError;
 use roughtraj::suspension::PlanarPose;
-use roughtraj::{Scenario, ScenarioError, Vehicle};
+use roughtraj::{PlanError, Scenario, ScenarioError, Vehicle};
 // examples/crater.toml, the file the README and the tests' crater come from.
 use roughtraj_testkit::CRATER_TOML;
 
@@ -17,6 +19,11 @@ use roughtraj_testkit::CRATER_TOML;
 fn the_documented_crater_scenario_is_the_built_in_demo() {
     let parsed = Scenario::from_toml_str(CRATER_TOML, Path::new("crater.toml")).unwrap();
     assert_eq!(parsed, Scenario::crater_demo());
+}
+
+#[test]
+fn the_crates_bundled_crater_file_is_the_example_file() {
+    assert_eq!(roughtraj::CRATER_TOML, CRATER_TOML);
 }
 
 #[test]
@@ -71,15 +78,15 @@ fn invalid_terrain_parameters_fail_when_the_planner_is_built() {
     let bad = CRATER_TOML.replace("radius = 4.5", "radius = -4.5");
     assert_ne!(bad, CRATER_TOML);
     let scenario = Scenario::from_toml_str(&bad, Path::new("bad.toml")).unwrap();
-    let err = scenario.planner(Path::new(".")).unwrap_err();
-    assert!(err.to_string().contains("radius"), "{err}");
+    let err = roughtraj::error_report(&scenario.planner(Path::new(".")).unwrap_err());
+    assert!(err.contains("radius"), "{err}");
 }
 
 #[test]
 fn planner_plans_the_crater_and_settles_poses() {
     let scenario = Scenario::crater_demo();
     let mut planner = scenario.planner(Path::new(".")).unwrap();
-    let solution = planner.plan(&scenario.start, &scenario.goal).unwrap();
+    let solution = planner.plan_scenario(&scenario).unwrap();
     assert!(solution.converged());
     let end = solution.trajectory.terminal().unwrap();
     assert!((end.x - 3.0).abs() < 1e-3 && (end.y - 5.0).abs() < 1e-3);
@@ -136,14 +143,60 @@ fn non_converging_plans_carry_the_best_iterate() {
     scenario.solver.tolerances.x_m = 1e-9;
     scenario.solver.tolerances.y_m = 1e-9;
     let mut planner = scenario.planner(Path::new(".")).unwrap();
-    match planner.plan(&scenario.start, &scenario.goal) {
-        Err(InverseError::NotConverged {
+    match planner.plan_scenario(&scenario) {
+        Err(PlanError::Inverse(InverseError::NotConverged {
             best, iterations, ..
-        }) => {
+        })) => {
             assert_eq!(iterations, 1);
             assert!(best.error().distance() < 0.1, "one Newton step gets close");
             assert!(!best.trajectory.samples.is_empty());
         }
         other => panic!("expected NotConverged, got {other:?}"),
     }
+}
+
+#[test]
+fn solver_keys_stay_flat_in_files_and_fill_the_nested_flat_options() {
+    let text = format!(
+        "{CRATER_TOML}\n[solver]\nmax_flat_iterations = 7\nflat_fd_effect = 1e-5\nflat_tolerance_factor = 0.5\nflat_integrator = \"rk4\"\nflat_max_step_m = 0.3\nflat_model = \"closed_form\"\nmax_iterations = 9\n"
+    );
+    let scenario = Scenario::from_toml_str(&text, Path::new("s.toml")).unwrap();
+    let o = &scenario.solver;
+    assert_eq!(o.flat.max_iterations, 7);
+    assert_eq!(o.flat.fd_effect, 1e-5);
+    assert_eq!(o.flat.tolerance_factor, 0.5);
+    assert_eq!(o.flat.integrator, Some(roughtraj::forward::Integrator::Rk4));
+    assert_eq!(o.flat.max_step_m, Some(0.3));
+    assert_eq!(o.flat.model, roughtraj::inverse::FlatModel::ClosedForm);
+    assert_eq!(o.max_iterations, 9);
+    // Written back with the same flat keys, and read again to the same options.
+    let written = scenario.to_toml_string().unwrap();
+    assert!(written.contains("max_flat_iterations = 7"), "{written}");
+    assert!(
+        written.contains("flat_model = \"closed_form\""),
+        "{written}"
+    );
+    assert_eq!(
+        Scenario::from_toml_str(&written, Path::new("w.toml")).unwrap(),
+        scenario
+    );
+    // The nested name is not a file key.
+    let nested = format!("{CRATER_TOML}\n[solver.flat]\nmax_iterations = 7\n");
+    assert!(Scenario::from_toml_str(&nested, Path::new("n.toml")).is_err());
+}
+
+#[test]
+fn every_example_scenario_loads() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let mut loaded = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        if path.extension().is_some_and(|e| e == "toml") && text.contains("[start]") {
+            let scenario = Scenario::from_path(&path).unwrap();
+            scenario.validate().unwrap();
+            loaded += 1;
+        }
+    }
+    assert!(loaded >= 5, "{loaded} example scenarios");
 }

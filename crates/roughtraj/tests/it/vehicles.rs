@@ -35,7 +35,7 @@ fn every_preset_plans_the_crater_demo_scaled_by_its_wheelbase() {
         let scenario = Scenario::crater_demo_scaled(scale, spec);
         let mut planner = scenario.planner(Path::new(".")).unwrap();
         let solution = planner
-            .plan(&scenario.start, &scenario.goal)
+            .plan_scenario(&scenario)
             .unwrap_or_else(|e| panic!("{}: {e}", preset.name()));
         assert!(solution.converged(), "{}", preset.name());
         let end = solution.trajectory.terminal().unwrap();
@@ -70,7 +70,7 @@ fn the_user_written_example_vehicle_plans_end_to_end() {
     assert!(!roughtraj::actuator::ActuationModel::is_identity(
         &planner.vehicle().actuation
     ));
-    let solution = planner.plan(&scenario.start, &scenario.goal).unwrap();
+    let solution = planner.plan_scenario(&scenario).unwrap();
     assert!(solution.converged());
     // The example is a scaled copy of the crater demo (1.256 × every length).
     let scaled = Scenario::crater_demo_scaled(1.256, scenario.vehicle.clone());
@@ -108,10 +108,7 @@ fn a_scenario_names_a_preset_or_a_file_not_both() {
     assert!(s.planner(&examples()).is_err());
     // A relative file is resolved against the scenario's directory, not the working directory.
     let s = Scenario::from_toml_str(&text, &path).unwrap();
-    let e = s
-        .planner(Path::new("/nonexistent"))
-        .unwrap_err()
-        .to_string();
+    let e = roughtraj::error_report(&s.planner(Path::new("/nonexistent")).unwrap_err());
     assert!(e.contains("/nonexistent/my-rover.toml"), "{e}");
     // An unknown preset lists the known ones.
     let bad = text.replace("file = \"my-rover.toml\"", "preset = \"rocky8\"");
@@ -135,7 +132,7 @@ fn settle_options_are_checked_when_the_scenario_is_read() {
     let dir = tempdir();
     let file = dir.join("bad-settle.toml");
     std::fs::write(&file, bad).unwrap();
-    let e = Scenario::from_path(&file).unwrap_err().to_string();
+    let e = roughtraj::error_report(&Scenario::from_path(&file).unwrap_err());
     assert!(e.contains("vehicle.settle.tolerance_m"), "{e}");
     std::fs::remove_file(&file).unwrap();
 }

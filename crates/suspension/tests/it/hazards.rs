@@ -6,11 +6,11 @@ use nalgebra::Vector3;
 use roughtraj_suspension::hazard::{
     self, BodyGeometry, CollisionBox, HazardOptions, box_clearance, stability_margin,
 };
-use roughtraj_suspension::terrain::{Bump, Domain, Plane, Sum, Terrain, Transformed};
 use roughtraj_suspension::{
     Configuration, ContactModel, PlanarPose, RigidChassis, RockerBogie, SettleOptions, Settler,
     Suspension,
 };
+use roughtraj_terrain::{Bump, Domain, Plane, Sum, Terrain, Transformed};
 
 use crate::common::{Waves, attitude, brute_force_contact, rocky7_world_wheels};
 use roughtraj_testkit::SeededRng;
@@ -423,5 +423,11 @@ fn invalid_inputs_are_typed_errors() {
     };
     let e = hazard::evaluate(&rb, &far, &body, &ok, &HazardOptions::default()).unwrap_err();
     assert!(matches!(e, hazard::HazardError::Terrain { .. }), "{e}");
-    assert!(e.to_string().contains("outside the terrain"), "{e}");
+    let cause = std::error::Error::source(&e).map(ToString::to_string);
+    assert!(
+        cause
+            .as_deref()
+            .is_some_and(|c| c.contains("outside the terrain")),
+        "{e}: {cause:?}"
+    );
 }
