@@ -49,7 +49,7 @@ impl SquareLu {
         self.factored = false;
     }
 
-    /// Row `i` of the matrix to factor (call for every row `0..n`, then [`factor`]).
+    /// Row `i` of the matrix to factor (call for every row `0..n`, then [`factor`](Self::factor)).
     pub(crate) fn set_row(&mut self, i: usize, row: &[f64; MAX_UNKNOWNS]) {
         if let Some(r) = self.a.get_mut(i) {
             *r = *row;
@@ -57,7 +57,7 @@ impl SquareLu {
         self.factored = false;
     }
 
-    /// Factors the `n × n` matrix set by [`set_row`]; `false` if a pivot is at most
+    /// Factors the `n × n` matrix set by [`set_row`](Self::set_row); `false` if a pivot is at most
     /// `rank_tolerance` times the largest entry (numerically singular) or an entry is not
     /// finite.
     pub(crate) fn factor(&mut self, n: usize, rank_tolerance: f64) -> bool {
@@ -248,7 +248,7 @@ pub(crate) trait SquareSystem {
         p: &[f64; MAX_UNKNOWNS],
         r: &mut [f64; MAX_UNKNOWNS],
     ) -> Result<(), Self::Error>;
-    /// Row `i` of the Jacobian at the point of the last successful [`residuals`].
+    /// Row `i` of the Jacobian at the point of the last successful [`residuals`](Self::residuals).
     fn jacobian_row(&self, i: usize) -> [f64; MAX_UNKNOWNS];
 }
 
