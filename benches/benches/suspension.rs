@@ -38,7 +38,8 @@ fn bench_terrain<T: Terrain>(c: &mut Criterion, name: &str, terrain: &T) {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .expect("Rocky 7 with the default options is a valid settler");
     // Seeds: each pose's configuration settled 2 cm behind it along its heading.
     let seeds: Vec<Configuration> = poses
         .iter()
@@ -112,7 +113,8 @@ fn bench_terrain<T: Terrain>(c: &mut Criterion, name: &str, terrain: &T) {
         RockerBogie::rocky7(),
         ContactModel::Vertical,
         SettleOptions::default(),
-    );
+    )
+    .expect("Rocky 7 with the default options is a valid settler");
     c.bench_function(
         &format!("suspension/rocky7_vertical_warm_2cm/{name}"),
         |b| {
@@ -156,7 +158,8 @@ fn bench_limits(c: &mut Criterion) {
         RockerBogie::new(geometry).expect("valid geometry"),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .expect("Rocky 7 with the default options is a valid settler");
     let poses: Vec<PlanarPose> = (0..N)
         .map(|i| PlanarPose {
             x: -0.03 + 0.06 * i as f64 / N as f64,

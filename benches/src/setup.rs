@@ -96,6 +96,7 @@ pub fn rocky7_settler() -> Settler<RockerBogie> {
         ContactModel::Disc,
         SettleOptions::default(),
     )
+    .expect("invariant: Rocky 7 with the default options is a valid settler")
 }
 
 /// Actuator models compared in the crater experiment.

@@ -224,7 +224,7 @@ pub fn profile(pattern: SettlePattern, calls: usize) -> Result<u64, ExperimentEr
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )?;
     let back = |p: &PlanarPose, d: f64| PlanarPose {
         x: p.x - d * p.yaw.cos(),
         y: p.y - d * p.yaw.sin(),

@@ -176,7 +176,8 @@ fn settle_flat(model: &VehicleModel) -> Option<Configuration> {
         model.suspension.clone(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .ok()?;
     settler
         .settle(&ground, PlanarPose::default(), None, &[])
         .ok()

@@ -41,7 +41,7 @@
 //! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
 //! use roughtraj_terrain::Plane;
 //!
-//! let settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default());
+//! let settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default()).unwrap();
 //! let mut sim = Simulator::new(settler, Actuation::rocky7_ideal(), SimOptions::default()).unwrap();
 //! // 1 m/s straight ahead for 2 s on a 10% slope rising along +x.
 //! let hill = Plane { height: 0.0, slope_x: 0.1, slope_y: 0.0 };

@@ -63,7 +63,7 @@
 //! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
 //! use roughtraj_terrain::Plane;
 //!
-//! let settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default());
+//! let settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default()).unwrap();
 //! let mut generator = Generator::new(
 //!     settler,
 //!     Actuation::rocky7_ideal(),

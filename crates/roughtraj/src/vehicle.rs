@@ -115,11 +115,27 @@ impl Vehicle {
     /// The body's centre of mass is the settle's load point: it decides which wheel lifts when
     /// a joint reaches its stop or a rigid chassis rests on three of its wheels (a centre that
     /// is not finite, which the vehicle's validation reports, leaves the wheels' centroid).
+    ///
+    /// # Panics
+    /// If [`settle`](Self::settle) holds invalid options (a vehicle from a preset, a file or a
+    /// validated scenario never does); [`try_settler`](Self::try_settler) reports them instead.
     pub fn settler(&self) -> Settler<SharedSuspension> {
-        let mut settler = Settler::new(self.suspension.clone(), self.contact, self.settle);
+        self.try_settler()
+            .expect("invariant: a vehicle's settle options are validated before it settles (use try_settler for unchecked ones)")
+    }
+
+    /// [`settler`](Self::settler), with invalid settle options as an error.
+    ///
+    /// # Errors
+    /// [`SettleError::InvalidOptions`](roughtraj_suspension::SettleError::InvalidOptions)
+    /// naming the bad field of [`settle`](Self::settle).
+    pub fn try_settler(
+        &self,
+    ) -> Result<Settler<SharedSuspension>, roughtraj_suspension::SettleError> {
+        let mut settler = Settler::new(self.suspension.clone(), self.contact, self.settle)?;
         let [x, y, z] = self.body.com_m;
         let _ = settler.set_load_point_m(nalgebra::Vector3::new(x, y, z));
-        settler
+        Ok(settler)
     }
 }
 

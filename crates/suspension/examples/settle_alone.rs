@@ -35,7 +35,7 @@ fn main() -> Result<(), SettleError> {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )?;
     let names = settler.suspension().joint_names().to_vec();
     let wheels = settler.suspension().wheel_names().to_vec();
     let mut previous = None;

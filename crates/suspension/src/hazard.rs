@@ -39,7 +39,7 @@
 //! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
 //!
 //! let rover = RockerBogie::rocky7();
-//! let mut settler = Settler::new(&rover, ContactModel::Disc, SettleOptions::default());
+//! let mut settler = Settler::new(&rover, ContactModel::Disc, SettleOptions::default()).unwrap();
 //! let side_slope = Plane { height: 0.0, slope_x: 0.0, slope_y: 0.3 }; // 16.7°, rising left
 //! let config = settler.settle(&side_slope, PlanarPose::default(), None, &[]).unwrap();
 //! let body = BodyGeometry::rocky7();

@@ -71,7 +71,7 @@
 //! use roughtraj_suspension::{ContactModel, PlanarPose, RockerBogie, SettleOptions, Settler};
 //! use roughtraj_suspension::terrain::Plane;
 //!
-//! let mut settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default());
+//! let mut settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default()).unwrap();
 //! let ground = Plane { height: 0.0, slope_x: 0.1, slope_y: 0.0 }; // 10 % uphill along +x
 //! let pose = PlanarPose { x: 1.0, y: 2.0, yaw: 0.0 };
 //! let first = settler.settle(&ground, pose, None, &[]).unwrap();

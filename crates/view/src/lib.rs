@@ -48,7 +48,7 @@
 //! use roughtraj_view::{Rover, Scene, ViewOptions, render_html};
 //!
 //! let ground = Wave::new(0.05, 1.5, 0.0, 0.0, 0.0)?;
-//! let settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default());
+//! let settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default())?;
 //! let mut sim = Simulator::new(settler, Actuation::rocky7_ideal(), SimOptions::default())?;
 //! let start = StartState::new(PlanarPose::default(), BodyVelocity::new(0.5, 0.0));
 //! let controls = PolynomialControls::cubic_linear(0.5, 0.0, [0.0; 4], 2.0)?;

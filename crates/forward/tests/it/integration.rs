@@ -17,7 +17,8 @@ fn sim(actuation: Actuation, options: SimOptions) -> Simulator<RockerBogie, Actu
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     Simulator::new(settler, actuation, options).unwrap()
 }
 

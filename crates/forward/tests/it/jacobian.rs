@@ -15,7 +15,8 @@ fn sim(actuation: Actuation, integrator: Integrator) -> Simulator<RockerBogie, A
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let options = SimOptions {
         integrator,
         ..SimOptions::default()

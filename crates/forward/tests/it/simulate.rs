@@ -13,7 +13,8 @@ fn rocky7_sim<A: ActuationModel>(actuation: A, options: SimOptions) -> Simulator
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     Simulator::new(settler, actuation, options).unwrap()
 }
 
@@ -179,7 +180,8 @@ fn straight_drive_up_a_constant_slope() {
         rigid_four_wheel(),
         ContactModel::Vertical,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let mut sim = Simulator::new(settler, IdentityActuation, SimOptions::default()).unwrap();
     let end = sim
         .simulate_terminal(&hill, &start(v, 0.0), &c, None)
@@ -330,7 +332,8 @@ fn invalid_inputs_are_typed_errors() {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     assert!(matches!(
         Simulator::new(settler, Actuation::rocky7_ideal(), options),
         Err(ForwardError::InvalidOption {

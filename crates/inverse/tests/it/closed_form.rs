@@ -25,7 +25,8 @@ fn rk4_flat(step_m: f64) -> Simulator<RockerBogie, Actuation> {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let options = SimOptions {
         integrator: Integrator::Rk4,
         max_ds_m: step_m,
@@ -292,7 +293,8 @@ fn closed_form_generator() -> Generator<RockerBogie, Actuation> {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     Generator::new(
         settler,
         Actuation::rocky7_ideal(),

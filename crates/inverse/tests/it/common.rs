@@ -8,7 +8,8 @@ pub fn rocky7(actuation: Actuation) -> Generator<RockerBogie, Actuation> {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     Generator::new(
         settler,
         actuation,

@@ -14,6 +14,7 @@ fn settler() -> Settler<RockerBogie> {
         ContactModel::Disc,
         SettleOptions::default(),
     )
+    .unwrap()
 }
 
 fn generator(

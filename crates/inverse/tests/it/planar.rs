@@ -117,7 +117,8 @@ fn fast_flat_model_solves_the_same_problem_to_within_the_euler_error() {
         roughtraj_suspension::RockerBogie::rocky7(),
         roughtraj_suspension::ContactModel::Disc,
         roughtraj_suspension::SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let mut fast = Generator::new(
         settler,
         roughtraj_actuator::Actuation::rocky7_ideal(),
@@ -131,7 +132,8 @@ fn fast_flat_model_solves_the_same_problem_to_within_the_euler_error() {
             roughtraj_suspension::RockerBogie::rocky7(),
             roughtraj_suspension::ContactModel::Disc,
             roughtraj_suspension::SettleOptions::default(),
-        ),
+        )
+        .unwrap(),
         roughtraj_actuator::Actuation::rocky7_ideal(),
         roughtraj_forward::SimOptions::paper(),
         GeneratorOptions::default(),

@@ -50,6 +50,12 @@ impl SettleOptions {
                 length,
             ),
             (
+                "max_iterations",
+                self.max_iterations as f64,
+                self.max_iterations >= 1,
+                count,
+            ),
+            (
                 "contact_tolerance_m",
                 self.contact_tolerance_m,
                 self.contact_tolerance_m > 0.0 && self.contact_tolerance_m.is_finite(),

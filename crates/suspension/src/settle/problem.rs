@@ -160,7 +160,9 @@ pub(super) enum Engine {
 }
 
 impl Engine {
-    pub(super) fn build(n: usize, m: usize, o: &SettleOptions) -> Option<Engine> {
+    /// The engine for `n` unknowns and `m` residuals (`n ≥ 3`: z, roll and pitch are always
+    /// free) with the settler's validated options.
+    pub(super) fn build(n: usize, m: usize, o: &SettleOptions) -> Engine {
         let mut so = SolverOptions::uniform(m, o.tolerance_m);
         so.max_iterations = o.max_iterations;
         so.line_search.max_backtracks = o.max_step_halvings;
@@ -176,13 +178,16 @@ impl Engine {
             std::cmp::Ordering::Less => 1e-13,
         };
         so.step_tolerance = 1e-14;
-        Some(match (n, m) {
-            (3, 3) => Engine::F3x3(FixedSolver::new(&so).ok()?),
-            (4, 4) => Engine::F4x4(FixedSolver::new(&so).ok()?),
-            (5, 5) => Engine::F5x5(FixedSolver::new(&so).ok()?),
-            (6, 6) => Engine::F6x6(FixedSolver::new(&so).ok()?),
-            _ => Engine::Dense(Solver::new(n, m, so).ok()?),
-        })
+        // The solver's own checks hold: the tolerance was validated with the settler (positive
+        // and finite) and every other setting is fixed here.
+        let valid = "invariant: validated settle options make valid Newton solver options";
+        match (n, m) {
+            (3, 3) => Engine::F3x3(FixedSolver::new(&so).expect(valid)),
+            (4, 4) => Engine::F4x4(FixedSolver::new(&so).expect(valid)),
+            (5, 5) => Engine::F5x5(FixedSolver::new(&so).expect(valid)),
+            (6, 6) => Engine::F6x6(FixedSolver::new(&so).expect(valid)),
+            _ => Engine::Dense(Solver::new(n, m, so).expect(valid)),
+        }
     }
 
     pub(super) fn solve(
@@ -278,22 +283,14 @@ impl<S: Suspension> Settler<S> {
                 self.lu.invalidate();
                 let size = r.free_count();
                 let index = match self.square_engines.iter().position(|(n, _)| *n == size) {
-                    Some(i) => Some(i),
-                    None => Engine::build(size, size, &self.options).map(|e| {
-                        self.square_engines.push((size, e));
+                    Some(i) => i,
+                    None => {
+                        let engine = Engine::build(size, size, &self.options);
+                        self.square_engines.push((size, engine));
                         self.square_engines.len() - 1
-                    }),
+                    }
                 };
-                let Some(engine) = index
-                    .and_then(|i| self.square_engines.get_mut(i))
-                    .map(|(_, e)| e)
-                else {
-                    return Err(SettleError::InvalidOptions {
-                        field: "tolerance_m",
-                        value: self.options.tolerance_m,
-                        hint: "the Newton solver rejected the options; give positive finite tolerances",
-                    });
-                };
+                let engine = &mut self.square_engines[index].1;
                 let mut p = r.reduce(params);
                 let outcome = engine.solve(&mut problem, &mut p);
                 *params = r.full(&p);

@@ -46,16 +46,34 @@ pub struct Settler<S: Suspension> {
 
 impl<S: Suspension + Clone> Clone for Settler<S> {
     fn clone(&self) -> Self {
-        let mut s = Self::new(self.suspension.clone(), self.contact, self.options);
+        // Already validated: the clone has the same suspension and options.
+        let mut s = Self::assemble(self.suspension.clone(), self.contact, self.options);
         s.load_point_m = self.load_point_m;
         s
     }
 }
 
 impl<S: Suspension> Settler<S> {
-    /// A settler for `suspension` with the given contact model and options. Invalid options or
-    /// an unusable suspension are reported by [`settle`](Self::settle).
-    pub fn new(suspension: S, contact: ContactModel, options: SettleOptions) -> Self {
+    /// A settler for `suspension` with the given contact model and options.
+    ///
+    /// # Errors
+    /// [`SettleError::InvalidOptions`] naming the first bad option (see
+    /// [`SettleOptions::validate`]); [`SettleError::InvalidSuspension`] for a suspension that
+    /// does not fit the solver: more than [`MAX_WHEELS`](crate::MAX_WHEELS) wheels or
+    /// [`MAX_JOINTS`](crate::MAX_JOINTS) joints or coordinates, name or limit lists of the
+    /// wrong length, or fewer wheels than unknowns (`3 + coordinate_count()`).
+    pub fn new(
+        suspension: S,
+        contact: ContactModel,
+        options: SettleOptions,
+    ) -> Result<Self, SettleError> {
+        check_suspension(&suspension)?;
+        options.validate()?;
+        Ok(Self::assemble(suspension, contact, options))
+    }
+
+    /// The settler, from a suspension and options already checked.
+    fn assemble(suspension: S, contact: ContactModel, options: SettleOptions) -> Self {
         let centroid_m = Self::centroid(&suspension);
         let mut s = Self {
             centroid_m,
@@ -130,9 +148,14 @@ impl<S: Suspension> Settler<S> {
     }
 
     /// Replaces the options (rebuilds the solver; allocates only for unusual system sizes).
-    pub fn set_options(&mut self, options: SettleOptions) {
+    ///
+    /// # Errors
+    /// [`SettleError::InvalidOptions`] naming the first bad option (the old options are kept).
+    pub fn set_options(&mut self, options: SettleOptions) -> Result<(), SettleError> {
+        options.validate()?;
         self.options = options;
         self.rebuild();
+        Ok(())
     }
 
     /// Residual evaluations (one contact computation per wheel each) used by the last call to
@@ -161,7 +184,6 @@ impl<S: Suspension> Settler<S> {
         state: &SuspensionState,
         steering_rad: &[f64],
     ) -> Result<Evaluation, SettleError> {
-        self.validate()?;
         check_pose(&pose)?;
         if !state.is_finite() {
             return Err(SettleError::NonFinite {
@@ -220,7 +242,6 @@ impl<S: Suspension> Settler<S> {
         configuration: &Configuration,
         steering_rad: &[f64],
     ) -> Result<Sensitivity, SettleError> {
-        self.validate()?;
         let pose = configuration.pose();
         check_pose(&pose)?;
         if configuration.joints().len() != self.suspension.joint_names().len() {
@@ -406,7 +427,6 @@ impl<S: Suspension> Settler<S> {
     ) -> Result<Configuration, SettleError> {
         self.last_evaluations = 0;
         self.last_set_changes = 0;
-        self.validate()?;
         check_pose(&pose)?;
         let steering = self.steering(steering_rad)?;
         let (rows, cols) = (
@@ -576,29 +596,6 @@ impl<S: Suspension> Settler<S> {
         }
     }
 
-    fn validate(&self) -> Result<(), SettleError> {
-        let s = &self.suspension;
-        let (wheels, coords, joints) =
-            (s.wheel_count(), s.coordinate_count(), s.joint_names().len());
-        let reason = if wheels == 0 || wheels > MAX_WHEELS {
-            "wheel_count() must be between 1 and MAX_WHEELS"
-        } else if s.wheel_names().len() != wheels {
-            "wheel_names() must have wheel_count() entries"
-        } else if coords > MAX_JOINTS || joints > MAX_JOINTS {
-            "coordinate_count() and the joint count must be at most MAX_JOINTS"
-        } else if s.joint_limits().len() != joints {
-            "joint_limits() must have one entry per joint name"
-        } else if 3 + coords > wheels {
-            "fewer wheels than unknowns (3 + coordinate_count()): the configuration is under-determined"
-        } else {
-            ""
-        };
-        if !reason.is_empty() {
-            return Err(SettleError::InvalidSuspension { reason });
-        }
-        self.options.validate()
-    }
-
     pub(super) fn steering(&self, steering_rad: &[f64]) -> Result<[f64; MAX_WHEELS], SettleError> {
         let wheels = self.suspension.wheel_count();
         let mut out = [0.0; MAX_WHEELS];
@@ -722,4 +719,23 @@ fn check_pose(pose: &PlanarPose) -> Result<(), SettleError> {
         }
     }
     Ok(())
+}
+
+/// Checks that `s` fits the solver's fixed capacities and is not under-determined.
+fn check_suspension<S: Suspension + ?Sized>(s: &S) -> Result<(), SettleError> {
+    let (wheels, coords, joints) = (s.wheel_count(), s.coordinate_count(), s.joint_names().len());
+    let reason = if wheels == 0 || wheels > MAX_WHEELS {
+        "wheel_count() must be between 1 and MAX_WHEELS"
+    } else if s.wheel_names().len() != wheels {
+        "wheel_names() must have wheel_count() entries"
+    } else if coords > MAX_JOINTS || joints > MAX_JOINTS {
+        "coordinate_count() and the joint count must be at most MAX_JOINTS"
+    } else if s.joint_limits().len() != joints {
+        "joint_limits() must have one entry per joint name"
+    } else if 3 + coords > wheels {
+        "fewer wheels than unknowns (3 + coordinate_count()): the configuration is under-determined"
+    } else {
+        return Ok(());
+    };
+    Err(SettleError::InvalidSuspension { reason })
 }

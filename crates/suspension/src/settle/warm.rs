@@ -118,7 +118,8 @@ mod tests {
             RockerBogie::rocky7(),
             ContactModel::Disc,
             SettleOptions::default(),
-        );
+        )
+        .unwrap();
         let mut seed = None;
         for k in 0..8 {
             let pose = PlanarPose {

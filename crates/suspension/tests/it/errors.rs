@@ -23,7 +23,8 @@ fn a_wheel_beyond_the_map_edge_is_off_terrain() {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     // Front wheels at x ≈ 0.41 + 0.7 = 1.11 > 1.
     match settler.settle(
         &terrain,
@@ -68,7 +69,8 @@ fn a_pose_needing_more_joint_travel_than_allowed_locks_the_joints_and_lifts_whee
         RockerBogie::new(geometry).unwrap(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let pose = PlanarPose {
         x: 0.931,
         y: 1.122,
@@ -83,10 +85,12 @@ fn a_pose_needing_more_joint_travel_than_allowed_locks_the_joints_and_lifts_whee
     }
     assert_eq!(c.wheels_in_contact(), 4);
     assert!(c.max_residual <= 1e-9);
-    settler.set_options(SettleOptions {
-        check_joint_limits: false,
-        ..SettleOptions::default()
-    });
+    settler
+        .set_options(SettleOptions {
+            check_joint_limits: false,
+            ..SettleOptions::default()
+        })
+        .unwrap();
     let free = settler.settle(&Waves::oracle(), pose, None, &[]).unwrap();
     assert!(free.joints()[2].abs() > 1e-3 && free.wheels_in_contact() == 6);
 }
@@ -97,7 +101,7 @@ fn too_few_iterations_is_not_converged_with_the_best_configuration() {
         max_iterations: 1,
         ..SettleOptions::default()
     };
-    let mut settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, options);
+    let mut settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, options).unwrap();
     let pose = PlanarPose {
         x: 0.712,
         y: 1.258,
@@ -148,7 +152,8 @@ fn non_finite_inputs_and_bad_shapes_are_reported() {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let flat = Plane::FLAT;
     for pose in [
         PlanarPose {
@@ -194,14 +199,162 @@ fn non_finite_inputs_and_bad_shapes_are_reported() {
         Err(SettleError::InvalidSuspension { .. })
     ));
     assert!(Configuration::from_state(f64::NAN, 0.0, 0.0, &[]).is_err());
-    settler.set_options(SettleOptions {
-        tolerance_m: 0.0,
-        ..SettleOptions::default()
-    });
+    // Bad options are refused when set, naming the field; the old ones stay.
     assert!(matches!(
-        settler.settle(&flat, origin, None, &[]),
-        Err(SettleError::InvalidOptions { .. })
+        settler.set_options(SettleOptions {
+            tolerance_m: 0.0,
+            ..SettleOptions::default()
+        }),
+        Err(SettleError::InvalidOptions {
+            field: "tolerance_m",
+            ..
+        })
     ));
+    assert_eq!(settler.options(), &SettleOptions::default());
+    assert!(settler.settle(&flat, origin, None, &[]).is_ok());
+}
+
+/// Was: `Settler::new` could not fail, and any bad option surfaced at the first settle as
+/// `InvalidOptions { field: "tolerance_m" }` whatever the field.
+#[test]
+fn bad_options_at_construction_name_the_field_actually_wrong() {
+    let good = SettleOptions::default();
+    let cases = [
+        (
+            SettleOptions {
+                tolerance_m: f64::NAN,
+                ..good
+            },
+            "tolerance_m",
+        ),
+        (
+            SettleOptions {
+                tolerance_m: -1e-9,
+                ..good
+            },
+            "tolerance_m",
+        ),
+        (
+            SettleOptions {
+                max_iterations: 0,
+                ..good
+            },
+            "max_iterations",
+        ),
+        (
+            SettleOptions {
+                contact_tolerance_m: f64::INFINITY,
+                ..good
+            },
+            "contact_tolerance_m",
+        ),
+        (
+            SettleOptions {
+                contact_tolerance_m: 0.0,
+                ..good
+            },
+            "contact_tolerance_m",
+        ),
+        (
+            SettleOptions {
+                max_contact_iterations: 0,
+                ..good
+            },
+            "max_contact_iterations",
+        ),
+    ];
+    for (options, expected) in cases {
+        match Settler::new(RockerBogie::rocky7(), ContactModel::Disc, options) {
+            Err(e @ SettleError::InvalidOptions { field, .. }) => {
+                assert_eq!(field, expected, "{options:?}");
+                assert!(e.to_string().contains(expected), "{e}");
+            }
+            other => panic!("{options:?}: expected InvalidOptions {{ {expected} }}, got {other:?}"),
+        }
+    }
+    // The value reported is the one given.
+    let Err(SettleError::InvalidOptions { value, .. }) = Settler::new(
+        RockerBogie::rocky7(),
+        ContactModel::Vertical,
+        SettleOptions {
+            tolerance_m: -2.5,
+            ..good
+        },
+    ) else {
+        panic!("expected InvalidOptions");
+    };
+    assert_eq!(value, -2.5);
+    assert!(Settler::new(RockerBogie::rocky7(), ContactModel::Disc, good).is_ok());
+}
+
+/// A suspension that misreports its sizes.
+#[derive(Debug, Clone)]
+struct Misreported {
+    inner: RockerBogie,
+    wheels: usize,
+    coordinates: usize,
+}
+
+impl Suspension for Misreported {
+    fn joint_names(&self) -> &[&'static str] {
+        self.inner.joint_names()
+    }
+    fn wheel_names(&self) -> &[&'static str] {
+        self.inner.wheel_names()
+    }
+    fn wheel_count(&self) -> usize {
+        self.wheels
+    }
+    fn coordinate_count(&self) -> usize {
+        self.coordinates
+    }
+    fn joint_limits(&self) -> &[JointLimit] {
+        self.inner.joint_limits()
+    }
+    fn joints_from_coordinates(&self, coordinates: &[f64; 8]) -> [f64; 8] {
+        self.inner.joints_from_coordinates(coordinates)
+    }
+    fn coordinates_from_joints(&self, joints: &[f64; 8]) -> [f64; 8] {
+        self.inner.coordinates_from_joints(joints)
+    }
+    fn wheel_frames(
+        &self,
+        coordinates: &[f64; 8],
+        steering_rad: &[f64; 8],
+        frames: &mut [roughtraj_suspension::WheelFrame; 8],
+    ) {
+        self.inner.wheel_frames(coordinates, steering_rad, frames)
+    }
+}
+
+#[test]
+fn a_suspension_that_does_not_fit_is_refused_at_construction() {
+    let inner = RockerBogie::rocky7();
+    for (wheels, coordinates, expected) in [
+        (9, 3, "MAX_WHEELS"),
+        (0, 3, "MAX_WHEELS"),
+        (5, 3, "wheel_names"),
+        (6, 9, "MAX_JOINTS"),
+        (6, 4, "under-determined"),
+    ] {
+        let s = Misreported {
+            inner: inner.clone(),
+            wheels,
+            coordinates,
+        };
+        match Settler::new(s, ContactModel::Disc, SettleOptions::default()) {
+            Err(SettleError::InvalidSuspension { reason }) => {
+                assert!(reason.contains(expected), "{wheels} wheels: {reason}")
+            }
+            other => panic!("{wheels} wheels, {coordinates} coordinates: got {other:?}"),
+        }
+    }
+    let honest = Misreported {
+        inner,
+        wheels: 6,
+        coordinates: 3,
+    };
+    assert!(Settler::new(honest, ContactModel::Disc, SettleOptions::default()).is_ok());
 }
 
 #[test]
@@ -253,8 +406,10 @@ fn names_serde_and_boxed_suspensions() {
     );
     assert_eq!(ContactModel::default(), ContactModel::Disc);
     let boxed: Box<dyn Suspension> = Box::new(rocky.clone());
-    let mut a = Settler::new(boxed, ContactModel::Disc, SettleOptions::default());
-    let mut b = Settler::new(rocky, ContactModel::Disc, SettleOptions::default()).clone();
+    let mut a = Settler::new(boxed, ContactModel::Disc, SettleOptions::default()).unwrap();
+    let mut b = Settler::new(rocky, ContactModel::Disc, SettleOptions::default())
+        .unwrap()
+        .clone();
     let pose = PlanarPose {
         x: 0.2,
         y: 0.1,
@@ -285,7 +440,7 @@ proptest! {
         vertical in any::<bool>(),
     ) {
         let model = if vertical { ContactModel::Vertical } else { ContactModel::Disc };
-        let mut settler = Settler::new(RockerBogie::rocky7(), model, SettleOptions::default());
+        let mut settler = Settler::new(RockerBogie::rocky7(), model, SettleOptions::default()).unwrap();
         let plane = Plane { height: 0.0, slope_x, slope_y };
         let seed = Configuration::from_state(seed_z, seed_angle, -seed_angle, &[seed_angle, -seed_angle, 0.1, seed_angle]).unwrap();
         for s in [None, Some(&seed)] {
@@ -301,7 +456,7 @@ proptest! {
                 prop_assert!(result.roll.abs() <= std::f64::consts::PI && result.pitch.abs() <= std::f64::consts::PI);
             }
         }
-        let mut rigid = Settler::new(RigidChassis::four_wheeled(0.5, 0.4, 0.0, 0.1).unwrap(), model, SettleOptions::default());
+        let mut rigid = Settler::new(RigidChassis::four_wheeled(0.5, 0.4, 0.0, 0.1).unwrap(), model, SettleOptions::default()).unwrap();
         let _ = rigid.settle(&plane, PlanarPose { x, y, yaw }, None, &[steer; 4]);
     }
 }

@@ -36,7 +36,8 @@ fn settle_on<S: Suspension + Clone>(
         suspension.clone(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     settler.settle(terrain, pose, None, &[]).unwrap()
 }
 

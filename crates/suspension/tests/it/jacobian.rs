@@ -19,7 +19,8 @@ fn check_jacobian<S: Suspension>(suspension: S, steerable: &[usize], seed: u64) 
                 contact_tolerance_m: 1e-13,
                 ..SettleOptions::default()
             },
-        );
+        )
+        .unwrap();
         for case in 0..25 {
             let terrain = Waves::random(seed * 1000 + case);
             let pose = PlanarPose {

@@ -129,7 +129,8 @@ fn a_bogie_climbing_a_step_stops_at_its_limit_and_its_rear_wheel_lifts() {
                 check_joint_limits: false,
                 ..SettleOptions::default()
             },
-        );
+        )
+        .unwrap();
         let unlimited = free.settle(&terrain, pose, None, &[]).unwrap();
         assert!(
             unlimited.joints()[BOGIE_LEFT] < -0.25,
@@ -140,7 +141,8 @@ fn a_bogie_climbing_a_step_stops_at_its_limit_and_its_rear_wheel_lifts() {
             rocky7_with_limits(0.7, 0.2),
             model,
             SettleOptions::default(),
-        );
+        )
+        .unwrap();
         let c = settler.settle(&terrain, pose, None, &[]).unwrap();
         assert_eq!(
             c.joints()[BOGIE_LEFT],
@@ -199,7 +201,8 @@ fn a_warm_start_keeps_the_active_set_across_the_step() {
         rocky7_with_limits(0.7, 0.2),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let mut cold = settler.clone();
     let mut previous: Option<Configuration> = None;
     let (mut changes, mut locked_steps) = (0, 0);
@@ -299,7 +302,8 @@ fn a_rigid_four_wheeled_chassis_on_a_twisted_surface_rests_on_the_three_wheels_d
         ("right", Vector3::new(0.0, -br, 0.0), r),
     ])
     .unwrap();
-    let mut settler = Settler::new(chassis, ContactModel::Vertical, SettleOptions::default());
+    let mut settler =
+        Settler::new(chassis, ContactModel::Vertical, SettleOptions::default()).unwrap();
     settler.set_load_point_m(Vector3::zeros()).unwrap();
     let pose = PlanarPose::default();
     let c = settler.settle(&Saddle { k }, pose, None, &[]).unwrap();
@@ -344,7 +348,7 @@ fn a_rigid_rectangle_on_a_twisted_surface_rests_on_its_high_diagonal_and_the_whe
     ])
     .unwrap();
     for model in [ContactModel::Vertical, ContactModel::Disc] {
-        let mut settler = Settler::new(chassis.clone(), model, SettleOptions::default());
+        let mut settler = Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
         settler.set_load_point_m(Vector3::zeros()).unwrap();
         let c = settler
             .settle(&terrain, PlanarPose::default(), None, &[])
@@ -408,7 +412,7 @@ fn a_wheel_that_would_pull_on_the_ground_is_released_and_the_chassis_rolls_onto_
     ])
     .unwrap();
     for model in [ContactModel::Vertical, ContactModel::Disc] {
-        let mut left = Settler::new(chassis.clone(), model, SettleOptions::default());
+        let mut left = Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
         left.set_load_point_m(Vector3::new(0.3, 0.2, 0.0)).unwrap();
         let seed = left
             .settle(&terrain, PlanarPose::default(), None, &[])
@@ -419,7 +423,7 @@ fn a_wheel_that_would_pull_on_the_ground_is_released_and_the_chassis_rolls_onto_
         assert_eq!(touching(&seed), [true, true, true, false], "{model:?}");
         assert!(seed.wheel_gap_m(3) > 0.01, "{model:?}: rr hangs");
 
-        let mut centred = Settler::new(chassis.clone(), model, SettleOptions::default());
+        let mut centred = Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
         centred.set_load_point_m(Vector3::zeros()).unwrap();
         let c = centred
             .settle(&terrain, PlanarPose::default(), Some(&seed), &[])
@@ -469,7 +473,7 @@ fn the_sensitivity_with_a_locked_joint_matches_central_differences() {
         ..SettleOptions::default()
     };
     for model in [ContactModel::Disc, ContactModel::Vertical] {
-        let mut settler = Settler::new(rocky7_with_limits(0.7, 0.2), model, options);
+        let mut settler = Settler::new(rocky7_with_limits(0.7, 0.2), model, options).unwrap();
         let pose = PlanarPose {
             x: 0.01,
             y: 0.02,
@@ -543,7 +547,7 @@ proptest! {
             rocky7_with_limits(rocker, bogie),
             ContactModel::Disc,
             SettleOptions::default(),
-        );
+        ).unwrap();
         let c = settler.settle(&terrain, PlanarPose { x, y, yaw }, None, &[]);
         let c = match c {
             Ok(c) => c,
@@ -576,7 +580,7 @@ proptest! {
         let terrain = Waves::random(seed);
         let centres = [(0.3, 0.25), (-0.3, 0.25), (0.3, -0.25), (-0.3, -0.25)];
         let chassis = RigidChassis::four_wheeled(0.6, 0.5, 0.0, 0.1).unwrap();
-        let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default());
+        let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default()).unwrap();
         // Off both diagonals: with the weight at the centre a rectangle rocks freely about its
         // high diagonal (both resting positions are right), and warm and cold may differ.
         settler.set_load_point_m(Vector3::new(0.05, 0.02, 0.0)).unwrap();
@@ -616,7 +620,8 @@ fn a_non_finite_load_point_is_refused_and_leaves_the_default() {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let default = settler.load_point_m();
     // The centroid of Rocky 7's wheel centres: x ≈ (0.40875 + 0.069 − 0.069)/3 (the bogie
     // pivots are 4 µm behind the reference point), y = 0.

@@ -69,7 +69,8 @@ fn disc_settle_matches_the_independent_rocky7_simulator_on_all_60_poses() {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let mut worst = [0.0_f64; 3];
     for row in &rows {
         let pose = PlanarPose {

@@ -39,7 +39,8 @@ fn rocker_bogie_on_flat_ground_matches_the_closed_form() {
     );
     assert!((z - 0.0849694).abs() < 1e-7, "closed form z {z}");
     for model in [ContactModel::Vertical, ContactModel::Disc] {
-        let mut settler = Settler::new(RockerBogie::rocky7(), model, SettleOptions::default());
+        let mut settler =
+            Settler::new(RockerBogie::rocky7(), model, SettleOptions::default()).unwrap();
         for (height, pose) in [
             (
                 0.0,
@@ -143,7 +144,8 @@ fn rigid_chassis_on_a_tilted_plane_takes_the_plane_attitude_exactly() {
     ];
     for chassis in [four, three, six] {
         for model in [ContactModel::Vertical, ContactModel::Disc] {
-            let mut settler = Settler::new(chassis.clone(), model, SettleOptions::default());
+            let mut settler =
+                Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
             for plane in &planes {
                 for yaw in [0.0, 0.7, -2.5, std::f64::consts::PI] {
                     let pose = PlanarPose {
@@ -174,7 +176,8 @@ fn rigid_chassis_on_a_tilted_plane_takes_the_plane_attitude_exactly() {
 #[test]
 fn rocky7_on_a_tilted_plane_puts_every_wheel_on_the_plane() {
     for model in [ContactModel::Vertical, ContactModel::Disc] {
-        let mut settler = Settler::new(RockerBogie::rocky7(), model, SettleOptions::default());
+        let mut settler =
+            Settler::new(RockerBogie::rocky7(), model, SettleOptions::default()).unwrap();
         for plane in [
             Plane {
                 height: 0.1,

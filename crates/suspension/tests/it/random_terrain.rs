@@ -17,7 +17,8 @@ fn rocky7_disc_contacts_are_tangent_on_random_terrains_with_steering() {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     for case in 0..40 {
         let terrain = Waves::random(case);
         let pose = PlanarPose {
@@ -64,7 +65,8 @@ fn rocky7_vertical_contacts_are_a_radius_below_the_centres_on_random_terrains() 
         RockerBogie::rocky7(),
         ContactModel::Vertical,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     for case in 0..40 {
         let terrain = Waves::random(100 + case);
         let pose = PlanarPose {
@@ -101,7 +103,7 @@ fn warm_start_from_a_nearby_configuration_agrees_with_cold_start() {
             ..SettleOptions::default()
         };
         for model in [ContactModel::Vertical, ContactModel::Disc] {
-            let mut settler = Settler::new(RockerBogie::rocky7(), model, options);
+            let mut settler = Settler::new(RockerBogie::rocky7(), model, options).unwrap();
             for case in 0..30 {
                 let terrain = Waves::random(200 + case);
                 let pose = PlanarPose {
@@ -160,7 +162,7 @@ fn three_wheeled_rigid_chassis_touches_random_terrains() {
         ("r", wheels_body[2], 0.1),
     ])
     .unwrap();
-    let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default());
+    let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default()).unwrap();
     let mut rng = SeededRng::new(8);
     for case in 0..30 {
         let terrain = Waves::random(300 + case);
@@ -192,7 +194,8 @@ fn three_wheeled_rigid_chassis_touches_random_terrains() {
 fn four_wheeled_rigid_chassis_rests_on_three_wheels_on_a_twisted_surface() {
     // Was a least-squares fit of all four wheels (physically wrong: it rests on three).
     let chassis = RigidChassis::four_wheeled(0.6, 0.5, 0.0, 0.1).unwrap();
-    let mut settler = Settler::new(chassis, ContactModel::Vertical, SettleOptions::default());
+    let mut settler =
+        Settler::new(chassis, ContactModel::Vertical, SettleOptions::default()).unwrap();
     let terrain = Waves::oracle();
     let pose = PlanarPose {
         x: 0.3,

@@ -100,8 +100,8 @@ fn check<S: Suspension + Clone, T: Terrain>(
     steps: &[f64],
     bound: f64,
 ) -> Vec<(String, Vec<f64>)> {
-    let mut settler = Settler::new(suspension.clone(), model, SettleOptions::default());
-    let mut reference = Settler::new(suspension, model, exact());
+    let mut settler = Settler::new(suspension.clone(), model, SettleOptions::default()).unwrap();
+    let mut reference = Settler::new(suspension, model, exact()).unwrap();
     let inputs: Vec<Input> = [Input::X, Input::Y, Input::Yaw]
         .into_iter()
         .chain(steered.iter().map(|&i| Input::Steer(i)))
@@ -269,7 +269,8 @@ fn vertical_contact_does_not_depend_on_steering() {
         RockerBogie::rocky7(),
         ContactModel::Vertical,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let steering = [0.3, 0.0, 0.0, -0.2, 0.0, 0.0];
     let c = settler
         .settle(&terrain, oracle_poses()[0], None, &steering)
@@ -314,7 +315,8 @@ fn a_hand_made_configuration_gets_its_contacts_found_and_the_same_sensitivity() 
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let c = settler
         .settle(&terrain, PlanarPose::default(), None, &[])
         .unwrap();

@@ -45,6 +45,7 @@ fn rocky7_disc() -> Settler<RockerBogie> {
         ContactModel::Disc,
         SettleOptions::default(),
     )
+    .unwrap()
 }
 
 /// Poses every 2.5 cm along a gentle curve over the oracle terrain (the forward simulator's
@@ -212,7 +213,8 @@ fn a_loose_rim_tolerance_stays_within_its_curvature_bound() {
                 contact_tolerance_m: tolerance,
                 ..SettleOptions::default()
             },
-        );
+        )
+        .unwrap();
         for k in 0..8 {
             let pose = PlanarPose {
                 x: -1.0 + 0.3 * k as f64,

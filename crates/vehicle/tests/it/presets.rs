@@ -92,7 +92,8 @@ fn every_preset_settles_level_on_flat_ground_with_every_wheel_touching() {
             v.suspension.clone(),
             ContactModel::Disc,
             SettleOptions::default(),
-        );
+        )
+        .unwrap();
         let c = settler
             .settle(flat.as_ref(), PlanarPose::default(), None, &[])
             .unwrap();
@@ -184,7 +185,8 @@ fn the_rocky7_oracle_passes_through_the_file() {
     .build(std::path::Path::new("."))
     .unwrap();
     let v = preset("rocky7").unwrap();
-    let mut settler = Settler::new(v.suspension, ContactModel::Disc, SettleOptions::default());
+    let mut settler =
+        Settler::new(v.suspension, ContactModel::Disc, SettleOptions::default()).unwrap();
     let mut rows = 0;
     for line in text
         .lines()

@@ -24,7 +24,8 @@ fn drive(terrain: &dyn Terrain) -> Trajectory {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let mut sim = Simulator::new(settler, Actuation::rocky7_ideal(), SimOptions::default())
         .expect("valid options");
     let start = StartState::new(PlanarPose::default(), BodyVelocity::new(1.0, 0.0));
