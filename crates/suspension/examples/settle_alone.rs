@@ -46,7 +46,8 @@ fn main() -> Result<(), SettleError> {
             y: 0.3,
             yaw: 0.4,
         };
-        let c = settler.settle(&Waves, pose, previous.as_ref(), &[])?;
+        // Warm-started from the previous pose's configuration (0.2 m back: close enough).
+        let c = settler.settle_next(&Waves, pose, &mut previous, &[])?;
         let joints: Vec<String> = c
             .joints()
             .iter()
@@ -61,7 +62,6 @@ fn main() -> Result<(), SettleError> {
             joints.join(", "),
             c.iterations
         );
-        previous = Some(c);
     }
     if let Some(c) = previous {
         for (name, contact) in wheels.iter().zip(c.contacts()) {

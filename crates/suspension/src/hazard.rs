@@ -41,7 +41,7 @@
 //! let rover = RockerBogie::rocky7();
 //! let mut settler = Settler::new(&rover, ContactModel::Disc, SettleOptions::default()).unwrap();
 //! let side_slope = Plane { height: 0.0, slope_x: 0.0, slope_y: 0.3 }; // 16.7°, rising left
-//! let config = settler.settle(&side_slope, PlanarPose::default(), None, &[]).unwrap();
+//! let config = settler.settle_cold(&side_slope, PlanarPose::default()).unwrap();
 //! let body = BodyGeometry::rocky7();
 //! let h = hazard::evaluate(&rover, &side_slope, &body, &config, &HazardOptions::default())
 //!     .unwrap();

@@ -74,11 +74,11 @@
 //! let mut settler = Settler::new(RockerBogie::rocky7(), ContactModel::Disc, SettleOptions::default()).unwrap();
 //! let ground = Plane { height: 0.0, slope_x: 0.1, slope_y: 0.0 }; // 10 % uphill along +x
 //! let pose = PlanarPose { x: 1.0, y: 2.0, yaw: 0.0 };
-//! let first = settler.settle(&ground, pose, None, &[]).unwrap();
+//! let first = settler.settle_cold(&ground, pose).unwrap();
 //! assert!(first.max_residual <= 1e-9);
 //! assert!((first.pitch + 0.1_f64.atan()).abs() < 1e-3); // nose up on the slope
 //! // Warm start from the previous configuration, a little further along.
-//! let next = settler.settle(&ground, PlanarPose { x: 1.01, ..pose }, Some(&first), &[]).unwrap();
+//! let next = settler.settle_from(&ground, PlanarPose { x: 1.01, ..pose }, &first).unwrap();
 //! assert_eq!(next.joints().len(), 4); // rocker_left, rocker_right, bogie_left, bogie_right
 //! assert!(next.iterations <= 3);
 //! // On a plane every wheel touches and no joint is at a stop.
@@ -91,6 +91,10 @@
 //! assert!((d.x.z - 0.1).abs() < 1e-9 && d.y.z.abs() < 1e-9);
 //! assert!(d.x.pitch.abs() < 1e-9 && d.yaw.roll.abs() > 0.01);
 //! assert_eq!(d.x.joints().len(), 4);
+//! // A path of poses, each warm-started from the previous success when close.
+//! let poses = (0..5).map(|k| PlanarPose { x: 1.0 + 0.025 * f64::from(k), ..pose });
+//! let path: Vec<_> = settler.settle_path(&ground, poses, &[]).collect();
+//! assert!(path.iter().all(|c| c.as_ref().is_ok_and(|c| c.max_residual <= 1e-9)));
 //! ```
 
 mod active_set;
@@ -113,6 +117,7 @@ pub use settle::{
     Evaluation, MAX_ACTIVE_SET_CHANGES, MAX_UNKNOWNS, Sensitivity, SettleOptions, Settler,
     StateDerivative, SuspensionState,
 };
+pub use settle::{PATH_WARM_START_DISTANCE_M, PATH_WARM_START_YAW_RAD};
 pub use suspension::{JointLimit, Suspension, WheelFrame};
 
 use nalgebra::Vector3;

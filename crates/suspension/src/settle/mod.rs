@@ -11,6 +11,7 @@
 //! - [`cold`]: the cold start (the terrain's best-fit plane under the wheels);
 //! - [`active`]: the active-set steps (the violated inequality, the reactions, which equation
 //!   leaves);
+//! - [`path`]: the short entry points (a cold settle, a settle from a seed, a path of poses);
 //! - [`warm`]: the warm start a configuration carries (rim-search starts, first-order pose
 //!   rates) and the prediction made from it;
 //! - [`dense`]: a small dense solve for the sensitivity and active-set systems;
@@ -20,6 +21,7 @@ mod active;
 mod cold;
 mod dense;
 mod options;
+mod path;
 mod problem;
 mod results;
 mod settler;
@@ -27,6 +29,7 @@ mod warm;
 mod workspace;
 
 pub use options::SettleOptions;
+pub use path::{PATH_WARM_START_DISTANCE_M, PATH_WARM_START_YAW_RAD};
 pub use results::{Evaluation, Sensitivity, StateDerivative, SuspensionState};
 pub use settler::Settler;
 pub(crate) use warm::WarmStart;

@@ -173,7 +173,7 @@ fn non_finite_inputs_and_bad_shapes_are_reported() {
         },
     ] {
         assert!(matches!(
-            settler.settle(&flat, pose, None, &[]),
+            settler.settle_cold(&flat, pose),
             Err(SettleError::NonFinite { .. })
         ));
     }
@@ -190,12 +190,12 @@ fn non_finite_inputs_and_bad_shapes_are_reported() {
         Err(SettleError::SteeringLength { got: 2, wheels: 6 })
     ));
     assert!(matches!(
-        settler.settle(&NanTerrain, origin, None, &[]),
+        settler.settle_cold(&NanTerrain, origin),
         Err(SettleError::NonFinite { .. })
     ));
     let seed = Configuration::from_state(0.08, 0.0, 0.0, &[0.0; 2]).unwrap();
     assert!(matches!(
-        settler.settle(&flat, origin, Some(&seed), &[]),
+        settler.settle_from(&flat, origin, &seed),
         Err(SettleError::InvalidSuspension { .. })
     ));
     assert!(Configuration::from_state(f64::NAN, 0.0, 0.0, &[]).is_err());
@@ -211,7 +211,7 @@ fn non_finite_inputs_and_bad_shapes_are_reported() {
         })
     ));
     assert_eq!(settler.options(), &SettleOptions::default());
-    assert!(settler.settle(&flat, origin, None, &[]).is_ok());
+    assert!(settler.settle_cold(&flat, origin).is_ok());
 }
 
 /// Was: `Settler::new` could not fail, and any bad option surfaced at the first settle as

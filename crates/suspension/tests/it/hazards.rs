@@ -38,7 +38,7 @@ fn settle_on<S: Suspension + Clone>(
         SettleOptions::default(),
     )
     .unwrap();
-    settler.settle(terrain, pose, None, &[]).unwrap()
+    settler.settle_cold(terrain, pose).unwrap()
 }
 
 #[test]

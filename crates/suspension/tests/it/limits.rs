@@ -131,7 +131,7 @@ fn a_bogie_climbing_a_step_stops_at_its_limit_and_its_rear_wheel_lifts() {
             },
         )
         .unwrap();
-        let unlimited = free.settle(&terrain, pose, None, &[]).unwrap();
+        let unlimited = free.settle_cold(&terrain, pose).unwrap();
         assert!(
             unlimited.joints()[BOGIE_LEFT] < -0.25,
             "{model:?}: without limits the bogie turns {}",
@@ -143,7 +143,7 @@ fn a_bogie_climbing_a_step_stops_at_its_limit_and_its_rear_wheel_lifts() {
             SettleOptions::default(),
         )
         .unwrap();
-        let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+        let c = settler.settle_cold(&terrain, pose).unwrap();
         assert_eq!(
             c.joints()[BOGIE_LEFT],
             -0.2,
@@ -234,7 +234,7 @@ fn a_warm_start_keeps_the_active_set_across_the_step() {
         for (j, l) in c.joints().iter().zip(limits) {
             assert!(l.contains(*j), "step {step}: joint {j} outside {l:?}");
         }
-        let again = cold.settle(&terrain, pose, None, &[]).unwrap();
+        let again = cold.settle_cold(&terrain, pose).unwrap();
         assert!((again.z - c.z).abs() < 1e-7 && (again.pitch - c.pitch).abs() < 1e-6);
         for (a, b) in again.joints().iter().zip(c.joints()) {
             assert!((a - b).abs() < 1e-6, "step {step}: cold {a} vs warm {b}");
@@ -351,7 +351,7 @@ fn a_rigid_rectangle_on_a_twisted_surface_rests_on_its_high_diagonal_and_the_whe
         let mut settler = Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
         settler.set_load_point_m(Vector3::zeros()).unwrap();
         let c = settler
-            .settle(&terrain, PlanarPose::default(), None, &[])
+            .settle_cold(&terrain, PlanarPose::default())
             .unwrap();
         assert_eq!(
             (0..4).map(|i| c.wheel_in_contact(i)).collect::<Vec<_>>(),
@@ -414,9 +414,7 @@ fn a_wheel_that_would_pull_on_the_ground_is_released_and_the_chassis_rolls_onto_
     for model in [ContactModel::Vertical, ContactModel::Disc] {
         let mut left = Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
         left.set_load_point_m(Vector3::new(0.3, 0.2, 0.0)).unwrap();
-        let seed = left
-            .settle(&terrain, PlanarPose::default(), None, &[])
-            .unwrap();
+        let seed = left.settle_cold(&terrain, PlanarPose::default()).unwrap();
         let touching = |c: &roughtraj_suspension::Configuration| {
             (0..4).map(|i| c.wheel_in_contact(i)).collect::<Vec<_>>()
         };
@@ -426,7 +424,7 @@ fn a_wheel_that_would_pull_on_the_ground_is_released_and_the_chassis_rolls_onto_
         let mut centred = Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
         centred.set_load_point_m(Vector3::zeros()).unwrap();
         let c = centred
-            .settle(&terrain, PlanarPose::default(), Some(&seed), &[])
+            .settle_from(&terrain, PlanarPose::default(), &seed)
             .unwrap();
         assert_eq!(touching(&c), [false, true, true, true], "{model:?}: {c:?}");
         assert_eq!(centred.last_set_changes(), 1, "{model:?}");
@@ -434,7 +432,7 @@ fn a_wheel_that_would_pull_on_the_ground_is_released_and_the_chassis_rolls_onto_
         assert!(c.max_residual <= 1e-9);
         // The same answer as the cold settle with that weight.
         let cold = centred
-            .settle(&terrain, PlanarPose::default(), None, &[])
+            .settle_cold(&terrain, PlanarPose::default())
             .unwrap();
         assert_eq!(touching(&cold), touching(&c));
         assert!((cold.z - c.z).abs() < 1e-9 && (cold.roll - c.roll).abs() < 1e-9);
@@ -479,7 +477,7 @@ fn the_sensitivity_with_a_locked_joint_matches_central_differences() {
             y: 0.02,
             yaw: 0.05,
         };
-        let base = settler.settle(&terrain, pose, None, &[]).unwrap();
+        let base = settler.settle_cold(&terrain, pose).unwrap();
         assert!(base.joint_at_limit(BOGIE_LEFT) && !base.wheel_in_contact(LR));
         let d = settler.sensitivity(&terrain, &base, &[]).unwrap();
         for (name, derivative, shift) in [
@@ -499,7 +497,7 @@ fn the_sensitivity_with_a_locked_joint_matches_central_differences() {
                     y: pose.y + t * shift[1],
                     yaw: pose.yaw + t * shift[2],
                 };
-                let c = settler.settle(&terrain, p, Some(&base), &[]).unwrap();
+                let c = settler.settle_from(&terrain, p, &base).unwrap();
                 assert_eq!(settler.last_set_changes(), 0, "{model:?} {name}: same set");
                 [c.z, c.roll, c.pitch]
                     .into_iter()
@@ -548,7 +546,7 @@ proptest! {
             ContactModel::Disc,
             SettleOptions::default(),
         ).unwrap();
-        let c = settler.settle(&terrain, PlanarPose { x, y, yaw }, None, &[]);
+        let c = settler.settle_cold(&terrain, PlanarPose { x, y, yaw });
         let c = match c {
             Ok(c) => c,
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
@@ -584,7 +582,7 @@ proptest! {
         // Off both diagonals: with the weight at the centre a rectangle rocks freely about its
         // high diagonal (both resting positions are right), and warm and cold may differ.
         settler.set_load_point_m(Vector3::new(0.05, 0.02, 0.0)).unwrap();
-        let c = match settler.settle(&terrain, PlanarPose { x, y, yaw }, None, &[]) {
+        let c = match settler.settle_cold(&terrain, PlanarPose { x, y, yaw }) {
             Ok(c) => c,
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
         };
@@ -602,8 +600,8 @@ proptest! {
         // A warm start 1 cm further on keeps to the same answer as a cold settle there.
         let ahead = PlanarPose { x: x + 0.01 * yaw.cos(), y: y + 0.01 * yaw.sin(), yaw };
         let mut cold = settler.clone();
-        let warm = settler.settle(&terrain, ahead, Some(&c), &[]);
-        let fresh = cold.settle(&terrain, ahead, None, &[]);
+        let warm = settler.settle_from(&terrain, ahead, &c);
+        let fresh = cold.settle_cold(&terrain, ahead);
         if let (Ok(warm), Ok(fresh)) = (warm, fresh) {
             let touching = |c: &Configuration| (0..4).map(|i| c.wheel_in_contact(i)).collect::<Vec<_>>();
             prop_assert_eq!(touching(&warm), touching(&fresh));

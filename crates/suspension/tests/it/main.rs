@@ -8,6 +8,7 @@ mod hazards;
 mod jacobian;
 mod limits;
 mod oracle;
+mod path;
 mod planes;
 mod random_terrain;
 mod sensitivity;

@@ -78,7 +78,7 @@ fn disc_settle_matches_the_independent_rocky7_simulator_on_all_60_poses() {
             y: row.y,
             yaw: row.yaw,
         };
-        let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+        let c = settler.settle_cold(&terrain, pose).unwrap();
         let d_state = [c.z - row.z, c.roll - row.roll, c.pitch - row.pitch]
             .into_iter()
             .chain(c.joints().iter().zip(row.joints).map(|(a, b)| a - b))

@@ -72,7 +72,7 @@ fn rocker_bogie_on_flat_ground_matches_the_closed_form() {
                 slope_x: 0.0,
                 slope_y: 0.0,
             };
-            let c = settler.settle(&ground, pose, None, &[]).unwrap();
+            let c = settler.settle_cold(&ground, pose).unwrap();
             assert!(
                 (c.z - height - z).abs() < 1e-8,
                 "{model:?}: z {} vs {}",
@@ -153,7 +153,7 @@ fn rigid_chassis_on_a_tilted_plane_takes_the_plane_attitude_exactly() {
                         y: -2.0,
                         yaw,
                     };
-                    let c = settler.settle(plane, pose, None, &[]).unwrap();
+                    let c = settler.settle_cold(plane, pose).unwrap();
                     let (roll, pitch) = plane_attitude(plane, yaw);
                     assert!(
                         (c.roll - roll).abs() < 1e-9,
@@ -201,7 +201,7 @@ fn rocky7_on_a_tilted_plane_puts_every_wheel_on_the_plane() {
                     y: 0.25,
                     yaw,
                 };
-                let c = settler.settle(&plane, pose, None, &[]).unwrap();
+                let c = settler.settle_cold(&plane, pose).unwrap();
                 assert!(c.max_residual < 1e-6);
                 let wheels = rocky7_world_wheels(
                     (pose.x, pose.y, yaw),

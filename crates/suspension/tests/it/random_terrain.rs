@@ -74,7 +74,7 @@ fn rocky7_vertical_contacts_are_a_radius_below_the_centres_on_random_terrains() 
             y: rng.uniform(-5.0, 5.0),
             yaw: rng.uniform(-PI, PI),
         };
-        let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+        let c = settler.settle_cold(&terrain, pose).unwrap();
         let wheels = rocky7_world_wheels(
             (pose.x, pose.y, pose.yaw),
             c.z,
@@ -116,11 +116,9 @@ fn warm_start_from_a_nearby_configuration_agrees_with_cold_start() {
                     y: pose.y + 0.02 * pose.yaw.sin(),
                     yaw: pose.yaw + 0.01,
                 };
-                let previous = settler.settle(&terrain, near, None, &[]).unwrap();
-                let warm = settler
-                    .settle(&terrain, pose, Some(&previous), &[])
-                    .unwrap();
-                let cold = settler.settle(&terrain, pose, None, &[]).unwrap();
+                let previous = settler.settle_cold(&terrain, near).unwrap();
+                let warm = settler.settle_from(&terrain, pose, &previous).unwrap();
+                let cold = settler.settle_cold(&terrain, pose).unwrap();
                 let diff = [
                     warm.z - cold.z,
                     warm.roll - cold.roll,
@@ -141,7 +139,7 @@ fn warm_start_from_a_nearby_configuration_agrees_with_cold_start() {
                     cold.iterations
                 );
                 // Seeding with the solution itself converges without a step.
-                let again = settler.settle(&terrain, pose, Some(&warm), &[]).unwrap();
+                let again = settler.settle_from(&terrain, pose, &warm).unwrap();
                 assert_eq!(again.iterations, 0);
                 assert_eq!(again.z, warm.z);
             }
@@ -171,7 +169,7 @@ fn three_wheeled_rigid_chassis_touches_random_terrains() {
             y: rng.uniform(-5.0, 5.0),
             yaw: rng.uniform(-PI, PI),
         };
-        let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+        let c = settler.settle_cold(&terrain, pose).unwrap();
         let r = attitude(pose.yaw, c.pitch, c.roll);
         for (b, contact) in wheels_body.iter().zip(c.contacts()) {
             let w = WorldWheel {
@@ -202,7 +200,7 @@ fn four_wheeled_rigid_chassis_rests_on_three_wheels_on_a_twisted_surface() {
         y: -0.4,
         yaw: 0.8,
     };
-    let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+    let c = settler.settle_cold(&terrain, pose).unwrap();
     assert!(c.max_residual <= 1e-9);
     assert_eq!(c.wheels_in_contact(), 3);
     // Independent clearances: vertical clearance of each centre minus the radius.

@@ -318,7 +318,7 @@ fn a_hand_made_configuration_gets_its_contacts_found_and_the_same_sensitivity() 
     )
     .unwrap();
     let c = settler
-        .settle(&terrain, PlanarPose::default(), None, &[])
+        .settle_cold(&terrain, PlanarPose::default())
         .unwrap();
     let stored = settler.sensitivity(&terrain, &c, &[]).unwrap();
     let hand_made = Configuration::from_state(c.z, c.roll, c.pitch, c.joints()).unwrap();

@@ -79,13 +79,11 @@ fn warm_settles_along_a_path_take_one_newton_step_and_few_terrain_samples() {
     let mut settler = rocky7_disc();
     let mut cold = rocky7_disc();
     let poses = path();
-    let mut previous = settler.settle(&terrain, poses[0], None, &[]).unwrap();
+    let mut previous = settler.settle_cold(&terrain, poses[0]).unwrap();
     terrain.take();
     let mut samples = 0;
     for pose in &poses[1..] {
-        let c = settler
-            .settle(&terrain, *pose, Some(&previous), &[])
-            .unwrap();
+        let c = settler.settle_from(&terrain, *pose, &previous).unwrap();
         let taken = terrain.take();
         samples += taken;
         assert!(
@@ -102,7 +100,7 @@ fn warm_settles_along_a_path_take_one_newton_step_and_few_terrain_samples() {
         assert!(c.max_residual <= 1e-9);
         // The warm start does not change the answer: a cold settle finds the same configuration
         // (to what 1e-9 m residuals determine: the inverse Jacobian amplifies them ~10×).
-        let reference = cold.settle(&terrain, *pose, None, &[]).unwrap();
+        let reference = cold.settle_cold(&terrain, *pose).unwrap();
         terrain.take();
         let d = max_state_difference(&c, &reference);
         assert!(
@@ -129,13 +127,11 @@ fn rim_starts_corrected_for_the_contacts_move_save_samples_after_the_newton_step
     let terrain = Counting::new(Waves::oracle());
     let mut settler = rocky7_disc();
     let poses = path();
-    let mut previous = settler.settle(&terrain, poses[0], None, &[]).unwrap();
+    let mut previous = settler.settle_cold(&terrain, poses[0]).unwrap();
     terrain.take();
     let (mut samples, mut evaluations) = (0, 0);
     for pose in &poses[1..] {
-        previous = settler
-            .settle(&terrain, *pose, Some(&previous), &[])
-            .unwrap();
+        previous = settler.settle_from(&terrain, *pose, &previous).unwrap();
         samples += terrain.take();
         evaluations += settler.last_evaluations();
     }
@@ -179,9 +175,7 @@ fn on_a_plane_each_rim_search_takes_one_terrain_sample() {
             y: -0.01 * k as f64,
             yaw: 0.7 + 0.05 * k as f64,
         };
-        let c = settler
-            .settle(&terrain, pose, Some(&previous), &[])
-            .unwrap();
+        let c = settler.settle_from(&terrain, pose, &previous).unwrap();
         let taken = terrain.take();
         assert!(
             taken <= 6 * settler.last_evaluations() && taken >= 6,
@@ -221,7 +215,7 @@ fn a_loose_rim_tolerance_stays_within_its_curvature_bound() {
                 y: 0.7 - 0.2 * k as f64,
                 yaw: -2.0 + 0.6 * k as f64,
             };
-            let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+            let c = settler.settle_cold(&terrain, pose).unwrap();
             let wheels = rocky7_world_wheels(
                 (pose.x, pose.y, pose.yaw),
                 c.z,
@@ -258,18 +252,16 @@ fn a_seed_predicted_to_first_order_settles_in_two_evaluations() {
     let mut settler = rocky7_disc();
     let mut cold = rocky7_disc();
     let poses = path();
-    let mut previous = settler.settle(&terrain, poses[0], None, &[]).unwrap();
+    let mut previous = settler.settle_cold(&terrain, poses[0]).unwrap();
     terrain.take();
     let (mut samples, mut evaluations, mut one_step) = (0, 0, 0);
     for pose in &poses[1..] {
-        let c = settler
-            .settle(&terrain, *pose, Some(&previous), &[])
-            .unwrap();
+        let c = settler.settle_from(&terrain, *pose, &previous).unwrap();
         samples += terrain.take();
         evaluations += settler.last_evaluations();
         one_step += usize::from(c.iterations == 1);
         assert!(c.max_residual <= 1e-9);
-        let reference = cold.settle(&terrain, *pose, None, &[]).unwrap();
+        let reference = cold.settle_cold(&terrain, *pose).unwrap();
         terrain.take();
         let d = max_state_difference(&c, &reference);
         assert!(d < 1e-8, "predicted and cold settles differ by {d:e}");
