@@ -160,44 +160,44 @@ impl Reduction {
         let mut rows = [[0.0; MAX_JOINTS]; MAX_JOINTS];
         let mut rhs = [0.0; MAX_JOINTS];
         let mut count = 0;
-        for k in 0..limits.len().min(MAX_JOINTS) {
+        for (k, (limit, offset)) in limits.iter().zip(offset).enumerate().take(MAX_JOINTS) {
             let Some(upper) = set.lock(k) else { continue };
-            let limit = limits.get(k)?;
             let bound = if upper { limit.max_rad } else { limit.min_rad };
-            let (row, r) = (rows.get_mut(count)?, rhs.get_mut(count)?);
-            for (i, a) in row.iter_mut().enumerate().take(coords) {
+            // At most one row per joint: `count` < MAX_JOINTS here.
+            for (i, a) in rows[count].iter_mut().enumerate().take(coords) {
                 let mut unit = [0.0; MAX_JOINTS];
                 unit[i] = 1.0;
-                *a = suspension.joint_rates(&unit).get(k).copied().unwrap_or(0.0);
+                *a = suspension.joint_rates(&unit)[k];
             }
-            *r = bound - offset.get(k).copied().unwrap_or(0.0);
+            rhs[count] = bound - offset;
             count += 1;
         }
         // Gauss–Jordan with the largest pivot of each row: row r then reads
         // q[pivot[r]] + Σ_{non-pivot i} rows[r][i]·q[i] = rhs[r].
-        let mut pivots = [usize::MAX; MAX_JOINTS];
+        let mut pivots = [0; MAX_JOINTS];
+        let mut is_pivot = [false; MAX_JOINTS];
         for r in 0..count {
-            let row = *rows.get(r)?;
-            let (p, a) = row
+            let row = rows[r];
+            // The largest nonzero entry among the coordinates not yet eliminated (NaN never).
+            let largest = row
                 .iter()
                 .enumerate()
                 .take(coords)
-                .filter(|(i, _)| !pivots.contains(i))
-                .fold((usize::MAX, 0.0_f64), |best, (i, v)| {
-                    if v.abs() > best.1.abs() {
-                        (i, *v)
+                .filter(|(i, _)| !is_pivot[*i])
+                .fold(None, |best: Option<(usize, f64)>, (i, v)| {
+                    if v.abs() > best.map_or(0.0, |(_, b)| b.abs()) {
+                        Some((i, *v))
                     } else {
                         best
                     }
                 });
-            if p == usize::MAX || a.is_nan() || a.abs() <= 1e-12 {
-                return None;
-            }
+            // None: the lock is dependent on the others or moves no coordinate.
+            let (p, a) = largest.filter(|(_, a)| a.abs() > 1e-12)?;
             let inv = 1.0 / a;
             let scaled: [f64; MAX_JOINTS] =
                 std::array::from_fn(|i| if i == p { 1.0 } else { row[i] * inv });
             let scaled_rhs = if a == 1.0 { rhs[r] } else { rhs[r] * inv };
-            *rows.get_mut(r)? = scaled;
+            rows[r] = scaled;
             rhs[r] = scaled_rhs;
             for s in 0..count {
                 if s != r {
@@ -212,6 +212,7 @@ impl Reduction {
                 }
             }
             pivots[r] = p;
+            is_pivot[p] = true;
         }
         let mut out = Reduction {
             rows: [0; MAX_WHEELS],
@@ -224,12 +225,12 @@ impl Reduction {
             eliminated_count: count,
         };
         for i in (0..suspension.wheel_count().min(MAX_WHEELS)).filter(|&i| set.touches(i)) {
-            *out.rows.get_mut(out.row_count)? = i;
+            out.rows[out.row_count] = i;
             out.row_count += 1;
         }
         for u in 0..unknowns.min(MAX_UNKNOWNS) {
-            if u < 3 || !pivots.contains(&(u - 3)) {
-                *out.free.get_mut(out.free_count)? = u;
+            if u < 3 || !is_pivot[u - 3] {
+                out.free[out.free_count] = u;
                 out.free_count += 1;
             }
         }
@@ -249,7 +250,7 @@ impl Reduction {
 
     /// Wheels whose contacts are the system's rows, in order.
     pub fn rows(&self) -> &[usize] {
-        self.rows.get(..self.row_count).unwrap_or(&[])
+        &self.rows[..self.row_count]
     }
 
     /// Number of free unknowns (the system's columns).
@@ -283,7 +284,7 @@ impl Reduction {
     pub fn reduce(&self, u: &[f64; MAX_UNKNOWNS]) -> [f64; MAX_UNKNOWNS] {
         let mut w = [0.0; MAX_UNKNOWNS];
         for (x, f) in w.iter_mut().zip(&self.free).take(self.free_count) {
-            *x = u.get(*f).copied().unwrap_or(0.0);
+            *x = u[*f];
         }
         w
     }
@@ -293,7 +294,7 @@ impl Reduction {
     pub fn reduce_row(&self, full: &[f64; MAX_UNKNOWNS]) -> [f64; MAX_UNKNOWNS] {
         let mut row = self.reduce(full);
         for r in 0..self.eliminated_count.min(MAX_JOINTS) {
-            let d = full.get(self.eliminated[r]).copied().unwrap_or(0.0);
+            let d = full[self.eliminated[r]];
             for (x, c) in row
                 .iter_mut()
                 .zip(&self.coefficient[r])

@@ -304,18 +304,18 @@ pub struct HazardSample {
 impl HazardSample {
     /// Each joint's limit margin, rad, in [`Suspension::joint_names`] order.
     pub fn joint_margins(&self) -> &[f64] {
-        self.joint_margins.get(..self.joint_count).unwrap_or(&[])
+        &self.joint_margins[..self.joint_count]
     }
 
     /// Each wheel's gap (vertical clearance of its rim above the terrain), m, in
     /// [`Suspension::wheel_names`] order.
     pub fn wheel_gaps_m(&self) -> &[f64] {
-        self.wheel_gaps.get(..self.wheel_count).unwrap_or(&[])
+        &self.wheel_gaps[..self.wheel_count]
     }
 
     /// Whether each wheel is lifted (gap above the lift tolerance).
     pub fn lifted(&self) -> &[bool] {
-        self.lifted.get(..self.wheel_count).unwrap_or(&[])
+        &self.lifted[..self.wheel_count]
     }
 
     /// How many wheels are lifted.
@@ -717,11 +717,7 @@ pub fn evaluate<S: Suspension + ?Sized, T: Terrain + ?Sized>(
         *t = !*l;
     }
     let com = origin + rotation * Vector3::from(body.com_m);
-    sample.stability = stability_margin(
-        &com,
-        points.get(..wheel_count).unwrap_or(&[]),
-        touching.get(..wheel_count).unwrap_or(&[]),
-    );
+    sample.stability = stability_margin(&com, &points[..wheel_count], &touching[..wheel_count]);
     for b in &body.collision_boxes {
         let c = box_clearance(terrain, b, &origin, &rotation, options.underside_grid)?;
         sample.clearance_m = sample.clearance_m.min(c);

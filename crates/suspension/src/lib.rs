@@ -240,12 +240,12 @@ impl Configuration {
     /// Joint angles, rad, in [`Suspension::joint_names`] order (Rocky 7: rocker_left,
     /// rocker_right, bogie_left, bogie_right).
     pub fn joints(&self) -> &[f64] {
-        self.joints.get(..self.joint_count).unwrap_or(&[])
+        &self.joints[..self.joint_count]
     }
 
     /// Each wheel's contact, in [`Suspension::wheel_names`] order.
     pub fn contacts(&self) -> &[WheelContact] {
-        self.contacts.get(..self.wheel_count).unwrap_or(&[])
+        &self.contacts[..self.wheel_count]
     }
 
     /// The pose this configuration was settled at.
@@ -256,7 +256,7 @@ impl Configuration {
     /// Rim angle of each wheel's contact point (disc model), rad: 0 is the wheel frame's
     /// lowest point, positive is forward. Zero for the vertical model.
     pub fn contact_angles(&self) -> &[f64] {
-        self.contact_angles.get(..self.wheel_count).unwrap_or(&[])
+        &self.contact_angles[..self.wheel_count]
     }
 
     /// The contact model the configuration was settled with (`None` for a hand-made seed).

@@ -109,7 +109,7 @@ impl Suspension for RigidChassis {
         &[]
     }
     fn wheel_names(&self) -> &[&'static str] {
-        self.names.get(..self.count).unwrap_or(&[])
+        &self.names[..self.count]
     }
     fn wheel_count(&self) -> usize {
         self.count

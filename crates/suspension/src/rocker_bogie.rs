@@ -178,7 +178,7 @@ fn side_frames(
     ];
     for (i, (frame, centre)) in out.iter_mut().zip(centres).enumerate() {
         let link = if i == 0 { rocker } else { bogie_rot };
-        let steer = steering_rad.get(i).copied().unwrap_or(0.0);
+        let steer = steering_rad[i];
         // Written in place, field by field: the frames are reused between calls, and only the
         // first three derivative entries (ρ, β_left, β_right) can be non-zero.
         frame.centre_m = centre;

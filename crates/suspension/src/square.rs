@@ -81,7 +81,6 @@ impl SquareLu {
         self.factored
     }
 
-    #[allow(clippy::needless_range_loop)]
     fn factor_fixed<const N: usize>(&mut self, rank_tolerance: f64) -> bool {
         if N > MAX_UNKNOWNS {
             return false;

@@ -236,7 +236,7 @@ impl<S: Suspension> Settler<S> {
         };
         for i in 0..self.work.rows {
             if !set.touches(i) {
-                let gap = self.work.wheels.get(i).map_or(0.0, |w| w.contact.residual);
+                let gap = self.work.wheels[i].contact.residual;
                 consider(
                     gap,
                     rate(&self.work.jacobian_row(i)),
@@ -265,7 +265,7 @@ impl<S: Suspension> Settler<S> {
             }
         }
         let (_, entering) = first?;
-        Some((*active.get(leaving)?, entering))
+        Some((active[leaving], entering))
     }
 
     /// Gradient of constraint `c`'s margin (a wheel's gap, a joint's distance to its limit)
@@ -280,7 +280,7 @@ impl<S: Suspension> Settler<S> {
                     let mut unit = [0.0; MAX_JOINTS];
                     unit[i] = 1.0;
                     let rate = self.suspension.joint_rates(&unit);
-                    *v = sign * rate.get(joint).copied().unwrap_or(0.0);
+                    *v = sign * rate[joint];
                 }
                 g
             }
@@ -317,14 +317,14 @@ impl<S: Suspension> Settler<S> {
         let ge = self.margin_gradient(entering);
         // ∂(height of the load point P)/∂u: 1 for z, (axis × R·P)_z for roll and pitch.
         let arm = self.work.rotation * self.load_point_m();
-        let load = [
-            1.0,
-            self.work.roll_axis.cross(&arm).z,
-            self.work.pitch_axis.cross(&arm).z,
-        ];
-        for (r, v) in ge.iter().enumerate().take(cols) {
-            b[r][0] = *v;
-            b[r][1] = load.get(r).copied().unwrap_or(0.0);
+        // The suspension's coordinates do not move the body, so neither P.
+        let mut load = [0.0; MAX_UNKNOWNS];
+        load[0] = 1.0;
+        load[1] = self.work.roll_axis.cross(&arm).z;
+        load[2] = self.work.pitch_axis.cross(&arm).z;
+        for (r, (g, l)) in ge.iter().zip(load).enumerate().take(cols) {
+            b[r][0] = *g;
+            b[r][1] = l;
         }
         if !solve_in_place(&mut a, &mut b, cols, 2) {
             return None;

@@ -117,7 +117,7 @@ impl Problem for ContactProblem<'_> {
         let state = self.state(&reduction.full(p));
         self.evaluate_state(&state)?;
         for (r, i) in r.iter_mut().zip(reduction.rows()) {
-            *r = self.work.wheels.get(*i).map_or(0.0, |w| w.contact.residual);
+            *r = self.work.wheels[*i].contact.residual;
         }
         Ok(())
     }
@@ -194,14 +194,14 @@ impl Engine {
         &mut self,
         problem: &mut ContactProblem<'_>,
         params: &mut [f64; MAX_UNKNOWNS],
-    ) -> Option<Result<Report, SolveError<EvalFailure>>> {
+    ) -> Result<Report, SolveError<EvalFailure>> {
         macro_rules! fixed {
             ($solver:expr, $n:literal) => {{
                 let mut p = [0.0; $n];
-                p.copy_from_slice(params.get(..$n)?);
+                p.copy_from_slice(&params[..$n]);
                 let result = $solver.solve(problem, &mut p);
-                params.get_mut(..$n)?.copy_from_slice(&p);
-                Some(result)
+                params[..$n].copy_from_slice(&p);
+                result
             }};
         }
         match self {
@@ -211,7 +211,7 @@ impl Engine {
             Engine::F6x6(s) => fixed!(s, 6),
             Engine::Dense(s) => {
                 let n = s.num_params();
-                Some(s.solve(problem, params.get_mut(..n)?))
+                s.solve(problem, &mut params[..n])
             }
         }
     }
@@ -295,22 +295,24 @@ impl<S: Suspension> Settler<S> {
                 let outcome = engine.solve(&mut problem, &mut p);
                 *params = r.full(&p);
                 match outcome {
-                    Some(Ok(report)) => (
+                    Ok(report) => (
                         report.termination,
                         report.iterations,
                         report.residual_evaluations,
                     ),
-                    Some(Err(SolveError::InitialEvaluation(f))) => return Err(self.failure(f)),
-                    Some(Err(SolveError::Jacobian { source, .. })) => {
+                    Err(SolveError::InitialEvaluation(f)) => return Err(self.failure(f)),
+                    Err(SolveError::Jacobian { source, .. }) => {
                         return Err(self.failure(source));
                     }
-                    Some(Err(SolveError::NonFiniteInitialPoint { value, .. })) => {
+                    Err(SolveError::NonFiniteInitialPoint { value, .. }) => {
                         return Err(SettleError::NonFinite {
                             what: "initial guess",
                             value,
                         });
                     }
-                    Some(Err(_)) | None => {
+                    // The engine was built for this system's size with validated options: only a
+                    // suspension whose sizes change between calls gets here.
+                    Err(_) => {
                         return Err(SettleError::InvalidSuspension {
                             reason: "the suspension's sizes changed after the settler was built; build a new Settler",
                         });
@@ -318,7 +320,7 @@ impl<S: Suspension> Settler<S> {
                 }
             }
         };
-        let final_state = state_from_params(params.get(..cols).unwrap_or(&[]));
+        let final_state = state_from_params(&params[..cols]);
         // On convergence the best iterate is the last evaluated point; otherwise evaluate it
         // again to report its contacts.
         let reevaluated =

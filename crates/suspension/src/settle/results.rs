@@ -38,11 +38,12 @@ impl SuspensionState {
         }
     }
 
-    pub(super) fn is_finite(&self) -> bool {
-        self.z.is_finite()
-            && self.roll.is_finite()
-            && self.pitch.is_finite()
-            && self.coordinates.iter().all(|c| c.is_finite())
+    /// The first NaN or infinite unknown (z, roll, pitch, then the coordinates), if any.
+    pub(super) fn non_finite(&self) -> Option<f64> {
+        [self.z, self.roll, self.pitch]
+            .into_iter()
+            .chain(self.coordinates)
+            .find(|v| !v.is_finite())
     }
 }
 
@@ -106,13 +107,13 @@ impl StateDerivative {
     /// ∂ of the suspension coordinates (the solver's unknowns after z, roll, pitch), in the
     /// suspension's coordinate order, per unit of the input.
     pub fn coordinates(&self) -> &[f64] {
-        self.coordinates.get(..self.coordinate_count).unwrap_or(&[])
+        &self.coordinates[..self.coordinate_count]
     }
 
     /// ∂ of the reported joint angles ([`Configuration::joints`] order), rad per unit of the
     /// input.
     pub fn joints(&self) -> &[f64] {
-        self.joints.get(..self.joint_count).unwrap_or(&[])
+        &self.joints[..self.joint_count]
     }
 
     /// ∂ of the solver's unknowns `(z, roll, pitch, coordinates…)` in that order.
@@ -145,6 +146,6 @@ impl Sensitivity {
     /// rad. Zero for every wheel with the vertical contact model (its contact point stays a
     /// radius below the wheel centre, which steering does not move).
     pub fn steering(&self) -> &[StateDerivative] {
-        self.steering.get(..self.wheel_count).unwrap_or(&[])
+        &self.steering[..self.wheel_count]
     }
 }

@@ -6,7 +6,7 @@ use roughtraj_terrain::Terrain;
 use super::dense::{SENSITIVITY_INPUTS, solve_in_place};
 use super::problem::Engine;
 use super::results::{StateDerivative, SuspensionState};
-use super::warm::{WarmStart, predict};
+use super::warm::{WarmStart, predict, rim_start};
 use super::workspace::{EvalFailure, Workspace};
 use super::{Evaluation, MAX_ACTIVE_SET_CHANGES, MAX_UNKNOWNS, Sensitivity, SettleOptions};
 use crate::active_set::{ActiveSet, Constraint, Reduction};
@@ -185,10 +185,10 @@ impl<S: Suspension> Settler<S> {
         steering_rad: &[f64],
     ) -> Result<Evaluation, SettleError> {
         check_pose(&pose)?;
-        if !state.is_finite() {
+        if let Some(value) = state.non_finite() {
             return Err(SettleError::NonFinite {
                 what: "state",
-                value: f64::NAN,
+                value,
             });
         }
         let steering = self.steering(steering_rad)?;
@@ -250,10 +250,10 @@ impl<S: Suspension> Settler<S> {
             });
         }
         let state = SuspensionState::from_configuration(configuration, &self.suspension);
-        if !state.is_finite() {
+        if let Some(value) = state.non_finite() {
             return Err(SettleError::NonFinite {
                 what: "configuration",
-                value: f64::NAN,
+                value,
             });
         }
         let steering = self.steering(steering_rad)?;
@@ -264,16 +264,9 @@ impl<S: Suspension> Settler<S> {
         // Find the contacts again, starting from the configuration's own: its stored normals
         // may come from a tangent plane sampled up to `contact_tolerance_m` away (see
         // `SettleOptions`), which would cost ~1e-6 of relative accuracy here.
-        for (i, rim) in work.rim.iter_mut().enumerate().take(rows) {
-            if let (true, Some(c)) = (same_model, configuration.contacts.get(i)) {
-                *rim = RimStart {
-                    angle: configuration.contact_angles.get(i).copied().unwrap_or(0.0),
-                    normal: Some(c.normal),
-                    slope: configuration.warm.slopes.get(i).copied().unwrap_or(0.0),
-                    angle_sin_cos: configuration.warm.sin_cos.get(i).copied(),
-                    point_xy: Some((c.point.x, c.point.y)),
-                    plane: None,
-                };
+        if same_model {
+            for (i, rim) in work.rim.iter_mut().enumerate().take(rows) {
+                *rim = rim_start(configuration, i);
             }
         }
         let terrain: &dyn Terrain = &terrain;
@@ -317,10 +310,8 @@ impl<S: Suspension> Settler<S> {
         let mut a = [[0.0; MAX_UNKNOWNS]; MAX_UNKNOWNS];
         let mut b = [[0.0; SENSITIVITY_INPUTS]; MAX_UNKNOWNS];
         for (k, (ar, br)) in a.iter_mut().zip(b.iter_mut()).enumerate().take(free) {
-            let i = reduction
-                .as_ref()
-                .map_or(Some(k), |r| r.rows().get(k).copied())
-                .unwrap_or(0);
+            // The reduction has as many rows as free unknowns (checked above).
+            let i = reduction.as_ref().map_or(k, |r| r.rows()[k]);
             let row = work.jacobian_row(i);
             *ar = match &reduction {
                 None => row,
@@ -328,9 +319,7 @@ impl<S: Suspension> Settler<S> {
             };
             let (d_pose, d_steer) = work.pose_row(i, self.contact);
             br[..3].copy_from_slice(&d_pose);
-            if let Some(v) = br.get_mut(3 + i) {
-                *v = d_steer;
-            }
+            br[3 + i] = d_steer;
         }
         if !solve_in_place(&mut a, &mut b, free, inputs) {
             return Err(SettleError::SingularContactJacobian);
@@ -342,13 +331,13 @@ impl<S: Suspension> Settler<S> {
             let expanded = reduction.as_ref().map(|r| {
                 let mut dw = [0.0; MAX_UNKNOWNS];
                 for (d, row) in dw.iter_mut().zip(&b).take(free) {
-                    *d = -row.get(input).copied().unwrap_or(0.0);
+                    *d = -row[input];
                 }
                 r.expand_derivative(&dw)
             });
             let column = |j: usize| match &expanded {
-                None => -b.get(j).and_then(|r| r.get(input)).copied().unwrap_or(0.0),
-                Some(du) => du.get(j).copied().unwrap_or(0.0),
+                None => -b[j][input],
+                Some(du) => du[j],
             };
             let mut d = StateDerivative {
                 z: column(0),
@@ -446,10 +435,10 @@ impl<S: Suspension> Settler<S> {
                     });
                 }
                 let state = SuspensionState::from_configuration(seed, &self.suspension);
-                if !state.is_finite() {
+                if let Some(value) = state.non_finite() {
                     return Err(SettleError::NonFinite {
                         what: "seed configuration",
-                        value: f64::NAN,
+                        value,
                     });
                 }
                 // Rim searches start from the seed's contacts: their angles (with their sin and
@@ -458,17 +447,10 @@ impl<S: Suspension> Settler<S> {
                 let same_model =
                     seed.contacts().len() == rows && seed.contact_model == Some(self.contact);
                 for (i, rim) in self.work.rim.iter_mut().enumerate() {
-                    *rim = match (same_model, seed.contacts.get(i)) {
-                        (true, Some(c)) => RimStart {
-                            angle: seed.contact_angles.get(i).copied().unwrap_or(0.0),
-                            normal: Some(c.normal),
-                            slope: seed.warm.slopes.get(i).copied().unwrap_or(0.0),
-                            angle_sin_cos: seed.warm.sin_cos.get(i).copied(),
-                            point_xy: Some((c.point.x, c.point.y)),
-                            // The pose moved: the seed's tangent planes are not reused.
-                            plane: None,
-                        },
-                        _ => RimStart::LOWEST,
+                    *rim = if same_model {
+                        rim_start(seed, i)
+                    } else {
+                        RimStart::LOWEST
                     };
                 }
                 seed_motion = seed
@@ -567,21 +549,13 @@ impl<S: Suspension> Settler<S> {
                 self.last_set_changes = changes;
                 return Err(match entering {
                     Constraint::Lock { joint, .. } if changes < MAX_ACTIVE_SET_CHANGES => {
-                        let limit = self.suspension.joint_limits().get(joint).copied();
+                        // One name and one limit per joint (checked by `Settler::new`).
+                        let limit = self.suspension.joint_limits()[joint];
                         SettleError::JointLimit {
-                            joint: self
-                                .suspension
-                                .joint_names()
-                                .get(joint)
-                                .copied()
-                                .unwrap_or("?"),
-                            angle_rad: configuration
-                                .joints()
-                                .get(joint)
-                                .copied()
-                                .unwrap_or(f64::NAN),
-                            min_rad: limit.map_or(f64::NAN, |l| l.min_rad),
-                            max_rad: limit.map_or(f64::NAN, |l| l.max_rad),
+                            joint: self.suspension.joint_names()[joint],
+                            angle_rad: configuration.joints()[joint],
+                            min_rad: limit.min_rad,
+                            max_rad: limit.max_rad,
                             configuration: Box::new(configuration),
                         }
                     }
@@ -621,7 +595,8 @@ impl<S: Suspension> Settler<S> {
     }
 
     pub(super) fn wheel_name(&self, i: usize) -> &'static str {
-        self.suspension.wheel_names().get(i).copied().unwrap_or("?")
+        // One name per wheel (checked by `Settler::new`).
+        self.suspension.wheel_names()[i]
     }
 
     pub(super) fn failure(&self, f: EvalFailure) -> SettleError {

@@ -3,9 +3,10 @@
 
 use super::{MAX_UNKNOWNS, Settler};
 use crate::active_set::ActiveSet;
+use crate::contact::RimStart;
 use crate::contact::wrap_angle;
 use crate::suspension::Suspension;
-use crate::{MAX_WHEELS, PlanarPose};
+use crate::{Configuration, MAX_WHEELS, PlanarPose};
 
 /// The private part of a [`Configuration`](crate::Configuration) that a settle seeded with it starts from, kept apart
 /// from the configuration's public data: the rim searches' secant slopes and the `(sin, cos)`
@@ -33,6 +34,22 @@ impl WarmStart {
         sin_cos: [(0.0, 1.0); MAX_WHEELS],
         pose_rates: None,
     };
+}
+
+/// Where wheel `i`'s rim search starts when seeded with `configuration` (settled with the same
+/// contact model): its contact's rim angle (with its sin and cos), the terrain normal found
+/// there (seen in the wheel's new frame), the search's secant slope and the contact point. The
+/// pose may have moved: the configuration's tangent planes are not reused.
+pub(super) fn rim_start(configuration: &Configuration, i: usize) -> RimStart {
+    let c = &configuration.contacts[i];
+    RimStart {
+        angle: configuration.contact_angles[i],
+        normal: Some(c.normal),
+        slope: configuration.warm.slopes[i],
+        angle_sin_cos: Some(configuration.warm.sin_cos[i]),
+        point_xy: Some((c.point.x, c.point.y)),
+        plane: None,
+    }
 }
 
 impl<S: Suspension> Settler<S> {

@@ -195,9 +195,7 @@ impl Workspace {
     /// `∂e_i/∂u_j = N_i · ∂q_i/∂u_j`, `N_i = (−h_x, −h_y, 1)`, for the wheel's moving point q_i.
     pub(super) fn jacobian_row(&self, i: usize) -> [f64; MAX_UNKNOWNS] {
         let mut row = [0.0; MAX_UNKNOWNS];
-        let (Some(w), Some(frame)) = (self.wheels.get(i), self.frames.get(i)) else {
-            return row;
-        };
+        let (w, frame) = (&self.wheels[i], &self.frames[i]);
         let s = &w.contact.sample;
         let n = Vector3::new(-s.dz_dx, -s.dz_dy, 1.0);
         let arm = w.moving_point - self.origin;
@@ -231,23 +229,22 @@ impl Workspace {
     /// [`jacobian_row`](Self::jacobian_row), the rim angle's own variation drops out.
     pub(super) fn pose_row(&self, i: usize, model: ContactModel) -> ([f64; 3], f64) {
         let d_pose = self.pose_gradient(i);
-        let d_steer = match (model, self.wheels.get(i), self.frames.get(i)) {
-            (ContactModel::Disc, Some(w), Some(frame)) => {
+        let d_steer = match model {
+            ContactModel::Disc => {
+                let (w, frame) = (&self.wheels[i], &self.frames[i]);
                 let s = &w.contact.sample;
                 let n = Vector3::new(-s.dz_dx, -s.dz_dy, 1.0);
                 let axis = self.rotation * frame.rotation.column(2);
                 n.dot(&axis.cross(&(w.moving_point - w.centre)))
             }
-            _ => 0.0,
+            ContactModel::Vertical => 0.0,
         };
         (d_pose, d_steer)
     }
 
     /// The pose part of [`pose_row`](Self::pose_row): `(∂e_i/∂x, ∂e_i/∂y, ∂e_i/∂yaw)`.
     pub(super) fn pose_gradient(&self, i: usize) -> [f64; 3] {
-        let Some(w) = self.wheels.get(i) else {
-            return [0.0; 3];
-        };
+        let w = &self.wheels[i];
         let s = &w.contact.sample;
         let arm = w.moving_point - self.origin;
         // N = (−h_x, −h_y, 1); N·(e_z × arm) = N_y·arm_x − N_x·arm_y.
@@ -298,18 +295,18 @@ impl WheelEval {
 
 /// The state of the solver's parameter vector (z, roll, pitch, coordinates…).
 pub(super) fn state_from_params(p: &[f64]) -> SuspensionState {
+    // Every system has at least z, roll and pitch as unknowns.
+    let (&[z, roll, pitch], coordinates) = p
+        .split_first_chunk::<3>()
+        .expect("invariant: a settle's parameter vector holds at least z, roll and pitch");
     let mut s = SuspensionState {
-        z: 0.0,
-        roll: 0.0,
-        pitch: 0.0,
+        z,
+        roll,
+        pitch,
         coordinates: [0.0; MAX_JOINTS],
     };
-    let mut it = p.iter().copied();
-    s.z = it.next().unwrap_or(0.0);
-    s.roll = it.next().unwrap_or(0.0);
-    s.pitch = it.next().unwrap_or(0.0);
-    for (c, v) in s.coordinates.iter_mut().zip(it) {
-        *c = v;
+    for (c, v) in s.coordinates.iter_mut().zip(coordinates) {
+        *c = *v;
     }
     s
 }

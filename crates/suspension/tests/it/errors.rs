@@ -460,3 +460,33 @@ proptest! {
         let _ = rigid.settle(&plane, PlanarPose { x, y, yaw }, None, &[steer; 4]);
     }
 }
+
+/// Was: a non-finite state or seed was reported as `value: NaN` whatever the value.
+#[test]
+fn a_non_finite_state_reports_its_actual_value() {
+    let settler = Settler::new(
+        RockerBogie::rocky7(),
+        ContactModel::Disc,
+        SettleOptions::default(),
+    )
+    .unwrap();
+    let flat = Plane {
+        height: 0.0,
+        slope_x: 0.0,
+        slope_y: 0.0,
+    };
+    let mut state = roughtraj_suspension::SuspensionState {
+        z: 0.2,
+        roll: 0.0,
+        pitch: 0.0,
+        coordinates: [0.0; 8],
+    };
+    state.coordinates[1] = f64::NEG_INFINITY;
+    match settler.evaluate(&flat, PlanarPose::default(), &state, &[]) {
+        Err(SettleError::NonFinite {
+            what: "state",
+            value,
+        }) => assert_eq!(value, f64::NEG_INFINITY),
+        other => panic!("expected NonFinite, got {other:?}"),
+    }
+}
