@@ -165,6 +165,20 @@ impl RimStart {
     };
 }
 
+/// A wheel's rim in the world frame: the circle of radius `radius_m` about `centre` in the plane
+/// spanned by `forward` (the wheel frame's x) and `up` (its z), both unit vectors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Rim {
+    /// Wheel centre, world frame, m.
+    pub centre: Vector3<f64>,
+    /// The wheel frame's x axis (rolling direction), world frame.
+    pub forward: Vector3<f64>,
+    /// The wheel frame's z axis (up in the wheel plane), world frame.
+    pub up: Vector3<f64>,
+    /// Rim radius, m.
+    pub radius_m: f64,
+}
+
 /// Plausible range of the fixed-point residual's slope `T'(a) − 1`: the map contracts with rate
 /// `T' ≈ r·κ` (terrain curvature κ along the rim), so the slope lies near −1 on terrain that is
 /// smooth at the wheel's scale.
@@ -188,10 +202,10 @@ fn rotate(sin_a: f64, cos_a: f64, a: f64, d: f64) -> (f64, f64) {
     }
 }
 
-/// Disc contact: finds the rim angle minimising the vertical clearance of a wheel centred at
-/// `centre` (world) whose wheel plane is spanned by the world directions `forward` (wheel x) and
-/// `up` (wheel z), starting from `start`. Returns the contact and the last secant slope (0 when
-/// unknown) and `(sin, cos)` of the contact's rim angle.
+/// Disc contact: finds the rim angle minimising the vertical clearance of `wheel` (centred at
+/// `centre`, world, its wheel plane spanned by the world directions `forward` — wheel x — and
+/// `up` — wheel z), starting from `start`. Returns the contact and the last secant slope (0
+/// when unknown) and `(sin, cos)` of the contact's rim angle.
 ///
 /// Each step samples the terrain at the current rim point `p(a) = c + r (sin a·forward −
 /// cos a·up)` and moves to the rim point lowest with respect to that point's tangent plane,
@@ -207,17 +221,15 @@ fn rotate(sin_a: f64, cos_a: f64, a: f64, d: f64) -> (f64, f64) {
 /// with respect to that plane, in the wheel's current frame) lies within `tolerance_m` of that
 /// plane's sample, the search returns it without sampling at all: this is what makes the last
 /// Newton step of a settle, whose contacts move by micrometres, nearly free.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn disc<T: Terrain + ?Sized>(
     terrain: &T,
-    centre: &Vector3<f64>,
-    forward: &Vector3<f64>,
-    up: &Vector3<f64>,
-    radius_m: f64,
+    wheel: &Rim,
     start: &RimStart,
     tolerance_m: f64,
     max_iterations: usize,
 ) -> Result<(Contact, f64, (f64, f64)), ContactFailure> {
+    let (centre, forward, up, radius_m) =
+        (&wheel.centre, &wheel.forward, &wheel.up, wheel.radius_m);
     // (sin T, cos T) of the rim point lowest with respect to the plane of normal n; None when
     // the plane is vertical in the wheel plane.
     let lowest_wrt = |n: &Vector3<f64>| {

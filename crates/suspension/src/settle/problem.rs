@@ -7,10 +7,9 @@ use roughtraj_newton::{
 use roughtraj_terrain::Terrain;
 
 use super::results::SuspensionState;
-use super::workspace::{EvalFailure, Workspace, state_from_params};
+use super::workspace::{EvalFailure, Scene, Workspace, state_from_params};
 use super::{MAX_UNKNOWNS, SettleOptions, Settler};
 use crate::active_set::{ActiveSet, Reduction};
-use crate::contact::ContactModel;
 use crate::error::{SettleError, StopReason};
 use crate::square;
 use crate::suspension::Suspension;
@@ -27,15 +26,10 @@ pub(super) struct SetOutcome {
     pub(super) reason: Option<StopReason>,
 }
 
-/// Everything an evaluation needs besides the state (type-erased so that the Newton engine is
-/// instantiated once per system size, not once per terrain and suspension type).
+/// The system a Newton engine iterates on: the scene's contact residuals at its parameters,
+/// evaluated into the settler's workspace.
 pub(super) struct ContactProblem<'a> {
-    suspension: &'a dyn Suspension,
-    terrain: &'a dyn Terrain,
-    contact: ContactModel,
-    options: &'a SettleOptions,
-    pose: PlanarPose,
-    steering: &'a [f64; MAX_WHEELS],
+    scene: Scene<'a>,
     work: &'a mut Workspace,
     /// The reduced system of an active set with lifted wheels or locked joints; `None` for
     /// every wheel touching and no lock (the plain system, unknowns and residuals as they are).
@@ -48,15 +42,7 @@ impl ContactProblem<'_> {
     }
 
     fn evaluate_state(&mut self, state: &SuspensionState) -> Result<(), EvalFailure> {
-        self.work.evaluate(
-            self.suspension,
-            self.terrain,
-            self.contact,
-            self.options,
-            &self.pose,
-            state,
-            self.steering,
-        )
+        self.work.evaluate(&self.scene, state)
     }
 }
 
@@ -92,14 +78,14 @@ impl Problem for ContactProblem<'_> {
     fn num_params(&self) -> usize {
         match self.reduction {
             Some(r) => r.free_count(),
-            None => 3 + self.suspension.coordinate_count(),
+            None => 3 + self.scene.suspension.coordinate_count(),
         }
     }
 
     fn num_residuals(&self) -> usize {
         match self.reduction {
             Some(r) => r.rows().len(),
-            None => self.suspension.wheel_count(),
+            None => self.scene.suspension.wheel_count(),
         }
     }
 
@@ -245,12 +231,14 @@ impl<S: Suspension> Settler<S> {
             )
         };
         let mut problem = ContactProblem {
-            suspension: &self.suspension,
-            terrain,
-            contact: self.contact,
-            options: &self.options,
-            pose,
-            steering,
+            scene: Scene {
+                suspension: &self.suspension,
+                terrain,
+                model: self.contact,
+                options: &self.options,
+                pose,
+                steering,
+            },
             work: &mut self.work,
             reduction: reduction.as_ref(),
         };

@@ -7,7 +7,7 @@ use super::dense::{SENSITIVITY_INPUTS, solve_in_place};
 use super::problem::Engine;
 use super::results::{StateDerivative, SuspensionState};
 use super::warm::{WarmStart, predict, rim_start};
-use super::workspace::{EvalFailure, Workspace};
+use super::workspace::{EvalFailure, Scene, Workspace};
 use super::{Evaluation, MAX_ACTIVE_SET_CHANGES, MAX_UNKNOWNS, Sensitivity, SettleOptions};
 use crate::active_set::{ActiveSet, Constraint, Reduction};
 use crate::contact::{ContactFailure, ContactModel, RimStart, wrap_angle};
@@ -194,16 +194,15 @@ impl<S: Suspension> Settler<S> {
         let steering = self.steering(steering_rad)?;
         let mut work = Workspace::new();
         let terrain: &dyn Terrain = &terrain;
-        work.evaluate(
-            &self.suspension,
+        let scene = Scene {
+            suspension: &self.suspension,
             terrain,
-            self.contact,
-            &self.options,
-            &pose,
-            state,
-            &steering,
-        )
-        .map_err(|f| self.failure(f))?;
+            model: self.contact,
+            options: &self.options,
+            pose,
+            steering: &steering,
+        };
+        work.evaluate(&scene, state).map_err(|f| self.failure(f))?;
         Ok(work.evaluation())
     }
 
@@ -277,16 +276,15 @@ impl<S: Suspension> Settler<S> {
             contact_tolerance_m: self.options.contact_tolerance_m.min(1e-9),
             ..self.options
         };
-        work.evaluate(
-            &self.suspension,
+        let scene = Scene {
+            suspension: &self.suspension,
             terrain,
-            self.contact,
-            &options,
-            &pose,
-            &state,
-            &steering,
-        )
-        .map_err(|f| self.failure(f))?;
+            model: self.contact,
+            options: &options,
+            pose,
+            steering: &steering,
+        };
+        work.evaluate(&scene, &state).map_err(|f| self.failure(f))?;
         let cols = 3 + work.coords;
         let inputs = 3 + rows;
         // The configuration's active set: touching wheels are the rows, locked joints drop

@@ -51,6 +51,20 @@ impl WheelEval {
     };
 }
 
+/// What an evaluation needs besides the state: the vehicle, the ground, how the wheels touch
+/// it, the settle's options, the pose and the steering angles (type-erased so that the Newton
+/// engine is instantiated once per system size, not once per terrain and suspension type).
+#[derive(Clone, Copy)]
+pub(super) struct Scene<'a> {
+    pub(super) suspension: &'a dyn Suspension,
+    pub(super) terrain: &'a dyn Terrain,
+    pub(super) model: ContactModel,
+    pub(super) options: &'a SettleOptions,
+    pub(super) pose: PlanarPose,
+    /// One angle per wheel, rad (zero beyond the wheels).
+    pub(super) steering: &'a [f64; MAX_WHEELS],
+}
+
 /// Scratch kept between evaluations and settles: the wheel frames (written in place by the
 /// suspension), each wheel's contact, the rim searches' warm starts and the body rotation of
 /// the last evaluation. Nothing in it is zeroed or copied per evaluation.
@@ -118,20 +132,22 @@ impl Workspace {
         self.coords = suspension.coordinate_count().min(MAX_JOINTS);
     }
 
-    /// Contacts and residuals at `state` (the Jacobian is formed on demand by
+    /// Contacts and residuals at `state` in `scene` (the Jacobian is formed on demand by
     /// [`jacobian_row`](Self::jacobian_row)); the rim searches start from, and update, `rim`.
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn evaluate(
         &mut self,
-        suspension: &dyn Suspension,
-        terrain: &dyn Terrain,
-        model: ContactModel,
-        o: &SettleOptions,
-        pose: &PlanarPose,
+        scene: &Scene<'_>,
         state: &SuspensionState,
-        steering: &[f64; MAX_WHEELS],
     ) -> Result<(), EvalFailure> {
-        self.place(suspension, pose, state, steering);
+        let Scene {
+            suspension,
+            terrain,
+            model,
+            options: o,
+            pose,
+            steering,
+        } = *scene;
+        self.place(suspension, &pose, state, steering);
         let r = self.rotation;
         for (i, ((frame, wheel), (rim, slope))) in self
             .frames
@@ -153,12 +169,15 @@ impl Workspace {
                 .map(|c| (c, 0.0, (0.0, 1.0))),
                 ContactModel::Disc => {
                     let w = r * frame.rotation;
+                    let wheel = contact::Rim {
+                        centre,
+                        forward: w.column(0).into_owned(),
+                        up: w.column(2).into_owned(),
+                        radius_m: frame.radius_m,
+                    };
                     contact::disc(
                         terrain,
-                        &centre,
-                        &w.column(0).into_owned(),
-                        &w.column(2).into_owned(),
-                        frame.radius_m,
+                        &wheel,
                         rim,
                         o.contact_tolerance_m,
                         o.max_contact_iterations,
