@@ -18,10 +18,12 @@ use crate::output::{self, Inputs, PendingFile};
 use crate::plan::extension;
 use crate::table::contact_columns;
 
-/// Poses closer than this to the previous settled pose are warm-started from it, m.
-pub const WARM_START_DISTANCE_M: f64 = 0.25;
-/// Poses whose heading differs less than this from the previous settled pose are warm-started, rad.
-pub const WARM_START_YAW_RAD: f64 = 0.35;
+/// Poses closer than this to the previous settled pose are warm-started from it, m (the
+/// library's rule, `Settler::settle_next`).
+pub use roughtraj::suspension::PATH_WARM_START_DISTANCE_M as WARM_START_DISTANCE_M;
+/// Poses whose heading differs less than this from the previous settled pose are warm-started,
+/// rad (the library's rule, `Settler::settle_next`).
+pub use roughtraj::suspension::PATH_WARM_START_YAW_RAD as WARM_START_YAW_RAD;
 
 /// Reads a terrain file: a [`TerrainSpec`] in TOML or JSON (grid paths relative to the file's
 /// directory), or a grid file (`.asc`, `.tif`, `.tiff`) interpolated with `interpolation`;
@@ -313,22 +315,9 @@ impl<'a> Batch<'a> {
                 domain: self.domain,
             });
         }
-        let seed = self.previous.filter(|c| {
-            let q = c.pose();
-            (q.x - p.x).hypot(q.y - p.y) <= WARM_START_DISTANCE_M
-                && wrap_angle(q.yaw - p.yaw).abs() <= WARM_START_YAW_RAD
-        });
-        let mut result = self.settler.settle(self.terrain, p, seed.as_ref(), &[]);
-        if result.is_err() && seed.is_some() {
-            result = self.settler.settle(self.terrain, p, None, &[]);
-        }
-        match result {
-            Ok(c) => {
-                self.previous = Some(c);
-                Ok(c)
-            }
-            Err(e) => Err(PoseFailure::Settle(e)),
-        }
+        self.settler
+            .settle_next(self.terrain, p, &mut self.previous, &[])
+            .map_err(PoseFailure::Settle)
     }
 }
 

@@ -36,8 +36,9 @@ fn settle_on<S: Suspension + Clone>(
         suspension.clone(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
-    settler.settle(terrain, pose, None, &[]).unwrap()
+    )
+    .unwrap();
+    settler.settle_cold(terrain, pose).unwrap()
 }
 
 #[test]

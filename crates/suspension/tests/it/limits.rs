@@ -129,8 +129,9 @@ fn a_bogie_climbing_a_step_stops_at_its_limit_and_its_rear_wheel_lifts() {
                 check_joint_limits: false,
                 ..SettleOptions::default()
             },
-        );
-        let unlimited = free.settle(&terrain, pose, None, &[]).unwrap();
+        )
+        .unwrap();
+        let unlimited = free.settle_cold(&terrain, pose).unwrap();
         assert!(
             unlimited.joints()[BOGIE_LEFT] < -0.25,
             "{model:?}: without limits the bogie turns {}",
@@ -140,8 +141,9 @@ fn a_bogie_climbing_a_step_stops_at_its_limit_and_its_rear_wheel_lifts() {
             rocky7_with_limits(0.7, 0.2),
             model,
             SettleOptions::default(),
-        );
-        let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+        )
+        .unwrap();
+        let c = settler.settle_cold(&terrain, pose).unwrap();
         assert_eq!(
             c.joints()[BOGIE_LEFT],
             -0.2,
@@ -199,7 +201,8 @@ fn a_warm_start_keeps_the_active_set_across_the_step() {
         rocky7_with_limits(0.7, 0.2),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let mut cold = settler.clone();
     let mut previous: Option<Configuration> = None;
     let (mut changes, mut locked_steps) = (0, 0);
@@ -231,7 +234,7 @@ fn a_warm_start_keeps_the_active_set_across_the_step() {
         for (j, l) in c.joints().iter().zip(limits) {
             assert!(l.contains(*j), "step {step}: joint {j} outside {l:?}");
         }
-        let again = cold.settle(&terrain, pose, None, &[]).unwrap();
+        let again = cold.settle_cold(&terrain, pose).unwrap();
         assert!((again.z - c.z).abs() < 1e-7 && (again.pitch - c.pitch).abs() < 1e-6);
         for (a, b) in again.joints().iter().zip(c.joints()) {
             assert!((a - b).abs() < 1e-6, "step {step}: cold {a} vs warm {b}");
@@ -299,7 +302,8 @@ fn a_rigid_four_wheeled_chassis_on_a_twisted_surface_rests_on_the_three_wheels_d
         ("right", Vector3::new(0.0, -br, 0.0), r),
     ])
     .unwrap();
-    let mut settler = Settler::new(chassis, ContactModel::Vertical, SettleOptions::default());
+    let mut settler =
+        Settler::new(chassis, ContactModel::Vertical, SettleOptions::default()).unwrap();
     settler.set_load_point_m(Vector3::zeros()).unwrap();
     let pose = PlanarPose::default();
     let c = settler.settle(&Saddle { k }, pose, None, &[]).unwrap();
@@ -344,10 +348,10 @@ fn a_rigid_rectangle_on_a_twisted_surface_rests_on_its_high_diagonal_and_the_whe
     ])
     .unwrap();
     for model in [ContactModel::Vertical, ContactModel::Disc] {
-        let mut settler = Settler::new(chassis.clone(), model, SettleOptions::default());
+        let mut settler = Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
         settler.set_load_point_m(Vector3::zeros()).unwrap();
         let c = settler
-            .settle(&terrain, PlanarPose::default(), None, &[])
+            .settle_cold(&terrain, PlanarPose::default())
             .unwrap();
         assert_eq!(
             (0..4).map(|i| c.wheel_in_contact(i)).collect::<Vec<_>>(),
@@ -408,21 +412,19 @@ fn a_wheel_that_would_pull_on_the_ground_is_released_and_the_chassis_rolls_onto_
     ])
     .unwrap();
     for model in [ContactModel::Vertical, ContactModel::Disc] {
-        let mut left = Settler::new(chassis.clone(), model, SettleOptions::default());
+        let mut left = Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
         left.set_load_point_m(Vector3::new(0.3, 0.2, 0.0)).unwrap();
-        let seed = left
-            .settle(&terrain, PlanarPose::default(), None, &[])
-            .unwrap();
+        let seed = left.settle_cold(&terrain, PlanarPose::default()).unwrap();
         let touching = |c: &roughtraj_suspension::Configuration| {
             (0..4).map(|i| c.wheel_in_contact(i)).collect::<Vec<_>>()
         };
         assert_eq!(touching(&seed), [true, true, true, false], "{model:?}");
         assert!(seed.wheel_gap_m(3) > 0.01, "{model:?}: rr hangs");
 
-        let mut centred = Settler::new(chassis.clone(), model, SettleOptions::default());
+        let mut centred = Settler::new(chassis.clone(), model, SettleOptions::default()).unwrap();
         centred.set_load_point_m(Vector3::zeros()).unwrap();
         let c = centred
-            .settle(&terrain, PlanarPose::default(), Some(&seed), &[])
+            .settle_from(&terrain, PlanarPose::default(), &seed)
             .unwrap();
         assert_eq!(touching(&c), [false, true, true, true], "{model:?}: {c:?}");
         assert_eq!(centred.last_set_changes(), 1, "{model:?}");
@@ -430,7 +432,7 @@ fn a_wheel_that_would_pull_on_the_ground_is_released_and_the_chassis_rolls_onto_
         assert!(c.max_residual <= 1e-9);
         // The same answer as the cold settle with that weight.
         let cold = centred
-            .settle(&terrain, PlanarPose::default(), None, &[])
+            .settle_cold(&terrain, PlanarPose::default())
             .unwrap();
         assert_eq!(touching(&cold), touching(&c));
         assert!((cold.z - c.z).abs() < 1e-9 && (cold.roll - c.roll).abs() < 1e-9);
@@ -469,13 +471,13 @@ fn the_sensitivity_with_a_locked_joint_matches_central_differences() {
         ..SettleOptions::default()
     };
     for model in [ContactModel::Disc, ContactModel::Vertical] {
-        let mut settler = Settler::new(rocky7_with_limits(0.7, 0.2), model, options);
+        let mut settler = Settler::new(rocky7_with_limits(0.7, 0.2), model, options).unwrap();
         let pose = PlanarPose {
             x: 0.01,
             y: 0.02,
             yaw: 0.05,
         };
-        let base = settler.settle(&terrain, pose, None, &[]).unwrap();
+        let base = settler.settle_cold(&terrain, pose).unwrap();
         assert!(base.joint_at_limit(BOGIE_LEFT) && !base.wheel_in_contact(LR));
         let d = settler.sensitivity(&terrain, &base, &[]).unwrap();
         for (name, derivative, shift) in [
@@ -495,7 +497,7 @@ fn the_sensitivity_with_a_locked_joint_matches_central_differences() {
                     y: pose.y + t * shift[1],
                     yaw: pose.yaw + t * shift[2],
                 };
-                let c = settler.settle(&terrain, p, Some(&base), &[]).unwrap();
+                let c = settler.settle_from(&terrain, p, &base).unwrap();
                 assert_eq!(settler.last_set_changes(), 0, "{model:?} {name}: same set");
                 [c.z, c.roll, c.pitch]
                     .into_iter()
@@ -543,8 +545,8 @@ proptest! {
             rocky7_with_limits(rocker, bogie),
             ContactModel::Disc,
             SettleOptions::default(),
-        );
-        let c = settler.settle(&terrain, PlanarPose { x, y, yaw }, None, &[]);
+        ).unwrap();
+        let c = settler.settle_cold(&terrain, PlanarPose { x, y, yaw });
         let c = match c {
             Ok(c) => c,
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
@@ -576,11 +578,11 @@ proptest! {
         let terrain = Waves::random(seed);
         let centres = [(0.3, 0.25), (-0.3, 0.25), (0.3, -0.25), (-0.3, -0.25)];
         let chassis = RigidChassis::four_wheeled(0.6, 0.5, 0.0, 0.1).unwrap();
-        let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default());
+        let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default()).unwrap();
         // Off both diagonals: with the weight at the centre a rectangle rocks freely about its
         // high diagonal (both resting positions are right), and warm and cold may differ.
         settler.set_load_point_m(Vector3::new(0.05, 0.02, 0.0)).unwrap();
-        let c = match settler.settle(&terrain, PlanarPose { x, y, yaw }, None, &[]) {
+        let c = match settler.settle_cold(&terrain, PlanarPose { x, y, yaw }) {
             Ok(c) => c,
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
         };
@@ -598,8 +600,8 @@ proptest! {
         // A warm start 1 cm further on keeps to the same answer as a cold settle there.
         let ahead = PlanarPose { x: x + 0.01 * yaw.cos(), y: y + 0.01 * yaw.sin(), yaw };
         let mut cold = settler.clone();
-        let warm = settler.settle(&terrain, ahead, Some(&c), &[]);
-        let fresh = cold.settle(&terrain, ahead, None, &[]);
+        let warm = settler.settle_from(&terrain, ahead, &c);
+        let fresh = cold.settle_cold(&terrain, ahead);
         if let (Ok(warm), Ok(fresh)) = (warm, fresh) {
             let touching = |c: &Configuration| (0..4).map(|i| c.wheel_in_contact(i)).collect::<Vec<_>>();
             prop_assert_eq!(touching(&warm), touching(&fresh));
@@ -616,7 +618,8 @@ fn a_non_finite_load_point_is_refused_and_leaves_the_default() {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     let default = settler.load_point_m();
     // The centroid of Rocky 7's wheel centres: x ≈ (0.40875 + 0.069 − 0.069)/3 (the bogie
     // pivots are 4 µm behind the reference point), y = 0.

@@ -17,7 +17,8 @@ fn rocky7_disc_contacts_are_tangent_on_random_terrains_with_steering() {
         RockerBogie::rocky7(),
         ContactModel::Disc,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     for case in 0..40 {
         let terrain = Waves::random(case);
         let pose = PlanarPose {
@@ -64,7 +65,8 @@ fn rocky7_vertical_contacts_are_a_radius_below_the_centres_on_random_terrains() 
         RockerBogie::rocky7(),
         ContactModel::Vertical,
         SettleOptions::default(),
-    );
+    )
+    .unwrap();
     for case in 0..40 {
         let terrain = Waves::random(100 + case);
         let pose = PlanarPose {
@@ -72,7 +74,7 @@ fn rocky7_vertical_contacts_are_a_radius_below_the_centres_on_random_terrains() 
             y: rng.uniform(-5.0, 5.0),
             yaw: rng.uniform(-PI, PI),
         };
-        let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+        let c = settler.settle_cold(&terrain, pose).unwrap();
         let wheels = rocky7_world_wheels(
             (pose.x, pose.y, pose.yaw),
             c.z,
@@ -101,7 +103,7 @@ fn warm_start_from_a_nearby_configuration_agrees_with_cold_start() {
             ..SettleOptions::default()
         };
         for model in [ContactModel::Vertical, ContactModel::Disc] {
-            let mut settler = Settler::new(RockerBogie::rocky7(), model, options);
+            let mut settler = Settler::new(RockerBogie::rocky7(), model, options).unwrap();
             for case in 0..30 {
                 let terrain = Waves::random(200 + case);
                 let pose = PlanarPose {
@@ -114,11 +116,9 @@ fn warm_start_from_a_nearby_configuration_agrees_with_cold_start() {
                     y: pose.y + 0.02 * pose.yaw.sin(),
                     yaw: pose.yaw + 0.01,
                 };
-                let previous = settler.settle(&terrain, near, None, &[]).unwrap();
-                let warm = settler
-                    .settle(&terrain, pose, Some(&previous), &[])
-                    .unwrap();
-                let cold = settler.settle(&terrain, pose, None, &[]).unwrap();
+                let previous = settler.settle_cold(&terrain, near).unwrap();
+                let warm = settler.settle_from(&terrain, pose, &previous).unwrap();
+                let cold = settler.settle_cold(&terrain, pose).unwrap();
                 let diff = [
                     warm.z - cold.z,
                     warm.roll - cold.roll,
@@ -139,7 +139,7 @@ fn warm_start_from_a_nearby_configuration_agrees_with_cold_start() {
                     cold.iterations
                 );
                 // Seeding with the solution itself converges without a step.
-                let again = settler.settle(&terrain, pose, Some(&warm), &[]).unwrap();
+                let again = settler.settle_from(&terrain, pose, &warm).unwrap();
                 assert_eq!(again.iterations, 0);
                 assert_eq!(again.z, warm.z);
             }
@@ -160,7 +160,7 @@ fn three_wheeled_rigid_chassis_touches_random_terrains() {
         ("r", wheels_body[2], 0.1),
     ])
     .unwrap();
-    let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default());
+    let mut settler = Settler::new(chassis, ContactModel::Disc, SettleOptions::default()).unwrap();
     let mut rng = SeededRng::new(8);
     for case in 0..30 {
         let terrain = Waves::random(300 + case);
@@ -169,7 +169,7 @@ fn three_wheeled_rigid_chassis_touches_random_terrains() {
             y: rng.uniform(-5.0, 5.0),
             yaw: rng.uniform(-PI, PI),
         };
-        let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+        let c = settler.settle_cold(&terrain, pose).unwrap();
         let r = attitude(pose.yaw, c.pitch, c.roll);
         for (b, contact) in wheels_body.iter().zip(c.contacts()) {
             let w = WorldWheel {
@@ -192,14 +192,15 @@ fn three_wheeled_rigid_chassis_touches_random_terrains() {
 fn four_wheeled_rigid_chassis_rests_on_three_wheels_on_a_twisted_surface() {
     // Was a least-squares fit of all four wheels (physically wrong: it rests on three).
     let chassis = RigidChassis::four_wheeled(0.6, 0.5, 0.0, 0.1).unwrap();
-    let mut settler = Settler::new(chassis, ContactModel::Vertical, SettleOptions::default());
+    let mut settler =
+        Settler::new(chassis, ContactModel::Vertical, SettleOptions::default()).unwrap();
     let terrain = Waves::oracle();
     let pose = PlanarPose {
         x: 0.3,
         y: -0.4,
         yaw: 0.8,
     };
-    let c = settler.settle(&terrain, pose, None, &[]).unwrap();
+    let c = settler.settle_cold(&terrain, pose).unwrap();
     assert!(c.max_residual <= 1e-9);
     assert_eq!(c.wheels_in_contact(), 3);
     // Independent clearances: vertical clearance of each centre minus the radius.
