@@ -17,7 +17,7 @@ use roughtraj_lattice::{
 
 use crate::CliError;
 use crate::plan::extension;
-use crate::plot::{FONT, ramp, register_font};
+use crate::plot::{FONT, draw_to, ramp};
 
 /// Help shown after `roughtraj lattice --help`.
 pub const HELP: &str = "\
@@ -463,23 +463,8 @@ fn summarize(lattice: &Lattice, set: Option<&TerrainSet>, elapsed: f64, workers:
 
 type Area<DB> = DrawingArea<DB, plotters::coord::Shift>;
 
-fn draw_to(
-    path: &Path,
-    draw: impl Fn(&Area<SVGBackend<'_>>) -> Result<(), String>,
-    draw_png: impl Fn(&Area<BitMapBackend<'_>>) -> Result<(), String>,
-) -> Result<(), CliError> {
-    register_font().map_err(|e| CliError::output(path, e))?;
-    const SIZE: (u32, u32) = (1100, 1000);
-    if extension(path).as_deref() == Some("svg") {
-        let root = SVGBackend::new(path, SIZE).into_drawing_area();
-        draw(&root).map_err(|e| CliError::output(path, e))?;
-        root.present().map_err(|e| CliError::output(path, e))
-    } else {
-        let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-        draw_png(&root).map_err(|e| CliError::output(path, e))?;
-        root.present().map_err(|e| CliError::output(path, e))
-    }
-}
+/// Size of the lattice figures, px.
+const SIZE: (u32, u32) = (1100, 1000);
 
 fn heading_colour(k: usize, n: usize) -> RGBColor {
     let hsl = HSLColor(k as f64 / n.max(1) as f64, 0.75, 0.42);
@@ -538,7 +523,7 @@ where
 }
 
 fn plot_flat(lattice: &Lattice, path: &Path) -> Result<(), CliError> {
-    draw_to(path, |a| flat_chart(a, lattice), |a| flat_chart(a, lattice))
+    draw_to(path, SIZE, |a| flat_chart(a, lattice))
 }
 
 fn terrain_chart<DB: DrawingBackend>(
@@ -660,11 +645,7 @@ where
 }
 
 fn plot_terrain(set: &TerrainSet, terrain: &dyn Terrain, path: &Path) -> Result<(), CliError> {
-    draw_to(
-        path,
-        |a| terrain_chart(a, set, terrain),
-        |a| terrain_chart(a, set, terrain),
-    )
+    draw_to(path, SIZE, |a| terrain_chart(a, set, terrain))
 }
 
 #[cfg(test)]

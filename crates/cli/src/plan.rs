@@ -5,13 +5,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use roughtraj::forward::{
-    Controls, IdentityActuation, SimOptions, Simulator, TerrainMode, Trajectory,
-};
+use roughtraj::forward::{Controls, IdentityActuation, Simulator, Trajectory};
 use roughtraj::hazards::{self, HazardMeasure, MeasureSummary, Violation};
 use roughtraj::inverse::{
-    Component, Constraints, InverseError, IterationSummary, Solution, Stage, TerminalError,
-    Tolerances,
+    Component, Constraints, Generator, InverseError, IterationSummary, Solution, Stage,
+    TerminalError, Tolerances,
 };
 use roughtraj::suspension::hazard::{HazardError, HazardLimits, HazardOptions};
 use roughtraj::suspension::{PlanarPose, SettleError};
@@ -66,20 +64,26 @@ impl PlanRun {
     }
 
     /// The flat-ground (2D) solution simulated on flat ground with ideal actuators: the path the
-    /// 2D planner *believes* it drives (it ends at the goal).
+    /// 2D planner *believes* it drives (it ends at the goal). Simulated by the flat model the
+    /// solve used: the generator's own flat simulator, built from the same simulation and
+    /// solver options (so `solver.flat_integrator` and `solver.flat_max_step_m` apply).
     pub fn flat_prediction(&self) -> Option<Trajectory> {
-        let options = SimOptions {
-            terrain_mode: TerrainMode::Flat,
-            ..self.vehicle.simulation
-        };
-        let mut sim = Simulator::new(self.vehicle.settler(), IdentityActuation, options).ok()?;
-        sim.simulate_trajectory(
-            &Plane::FLAT,
-            &self.scenario.start.state(),
-            &self.solution.flat.controls,
-            None,
+        let mut generator = Generator::new(
+            self.vehicle.settler(),
+            IdentityActuation,
+            self.vehicle.simulation,
+            self.scenario.solver.clone(),
         )
-        .ok()
+        .ok()?;
+        generator
+            .flat_simulator()
+            .simulate_trajectory(
+                &Plane::FLAT,
+                &self.scenario.start.state(),
+                &self.solution.flat.controls,
+                None,
+            )
+            .ok()
     }
 
     /// The hazards along the solution's trajectory against the vehicle's limits (None when no
@@ -112,7 +116,8 @@ impl PlanRun {
         let miss = self.solution.flat_miss.as_ref();
         Figure {
             title: format!(
-                "Rocky 7 on {}: 2D (flat-ground) solution vs 3D (rough-terrain) solution",
+                "{} on {}: 2D (flat-ground) solution vs 3D (rough-terrain) solution",
+                plot::vehicle_label(&self.scenario.vehicle, &self.vehicle),
                 terrain_name(&self.scenario)
             ),
             terrain: self.terrain.as_ref(),

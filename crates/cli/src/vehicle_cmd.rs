@@ -17,9 +17,7 @@ use roughtraj::vehicles::{
 };
 
 use crate::CliError;
-use crate::output::PendingFile;
-use crate::plan::extension;
-use crate::plot::{FONT, check_extension, register_font};
+use crate::plot::{FONT, check_extension, draw_to};
 
 /// Help text shown after `roughtraj vehicle --help`.
 pub const HELP: &str = "\
@@ -414,20 +412,9 @@ fn draw_vehicle(
             "the vehicle could not be settled on flat ground, so there is nothing to draw",
         ));
     };
-    register_font().map_err(|e| CliError::output(path, e))?;
-    let pending = PendingFile::create(path)?;
-    let temp = pending.temp_path();
-    let size = (1400, 700);
-    if extension(path).as_deref() == Some("svg") {
-        let root = SVGBackend::new(temp, size).into_drawing_area();
-        draw_views(&root, model, c).map_err(|e| CliError::output(path, e))?;
-        root.present().map_err(|e| CliError::output(path, e))?;
-    } else {
-        let root = BitMapBackend::new(temp, size).into_drawing_area();
-        draw_views(&root, model, c).map_err(|e| CliError::output(path, e))?;
-        root.present().map_err(|e| CliError::output(path, e))?;
-    }
-    pending.commit()
+    draw_to(path, (1400, 700), |root| {
+        draw_views(root, model, c).map_err(|e| e.to_string())
+    })
 }
 
 const WHEEL: RGBColor = RGBColor(60, 60, 60);

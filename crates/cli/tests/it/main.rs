@@ -5,6 +5,7 @@
 mod common;
 mod demo;
 mod errors;
+mod figures;
 mod fuzz_corpus;
 mod lattice;
 mod plan;
