@@ -1,18 +1,27 @@
 //! The generated report (`docs/results.md`) and figures, from a [`Results`].
 
+use plotters::style::{BLACK, RGBColor};
 use roughtraj_inverse::JacobianStrategy;
 use std::fmt::Write as _;
 
 use crate::crater::CraterRun;
 use crate::run::Results;
+use crate::setup::ExperimentError;
 use crate::stats::Quantiles;
 use crate::svg::{Plot, Series};
 use crate::sweep::LevelSummary;
 use roughtraj_terrain::Crater;
 
-const COLORS: [&str; 6] = [
-    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
+const COLORS: [RGBColor; 6] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x8c, 0x56, 0x4b),
 ];
+/// Grey of the flat plan and the tolerance line.
+const GREY: RGBColor = RGBColor(0x7f, 0x7f, 0x7f);
 
 /// Today's date, UTC, as YYYY-MM-DD (from the system clock; civil-from-days conversion).
 pub fn today_utc() -> String {
@@ -38,26 +47,28 @@ fn civil_from_days(z: i64) -> (i64, u32, u32) {
 }
 
 /// Top view of the crater solves on `crater`.
-pub fn crater_paths_svg(crater: &Crater, runs: &[CraterRun]) -> String {
+pub fn crater_paths_svg(crater: &Crater, runs: &[CraterRun]) -> Result<String, ExperimentError> {
     let mut plot = Plot::new("§6.1 crater, top view", "world x (m)", "world y (m)");
     plot.equal_aspect = true;
-    plot.size_px = (760.0, 560.0);
+    plot.size_px = (760, 560);
     let ((cx, cy), radius) = (crater.centre(), crater.radius());
-    plot.circles.push((cx, cy, radius, "#8c564b"));
+    plot.circles
+        .push((cx, cy, radius, RGBColor(0x8c, 0x56, 0x4b)));
     // the wall's half-height contour: smoothstep 3u² − 2u³ = 1/2 at u = 1/2
-    plot.circles.push((cx, cy, 0.5 * radius, "#c7a58f"));
+    plot.circles
+        .push((cx, cy, 0.5 * radius, RGBColor(0xc7, 0xa5, 0x8f)));
     if let Some(p) = runs.first().and_then(|r| r.paths.as_ref()) {
         plot.series.push(Series {
             label: "2D plan (flat)".into(),
             points: p.flat_plan.clone(),
-            color: "#7f7f7f",
+            color: GREY,
             dashed: true,
             markers: false,
         });
         plot.series.push(Series {
             label: "2D controls on crater".into(),
             points: p.flat_on_terrain.clone(),
-            color: "#d62728",
+            color: COLORS[1],
             dashed: false,
             markers: false,
         });
@@ -76,15 +87,16 @@ pub fn crater_paths_svg(crater: &Crater, runs: &[CraterRun]) -> String {
     plot.series.push(Series {
         label: "start / goal".into(),
         points: vec![(0.0, 0.0), (3.0, 5.0)],
-        color: "black",
+        color: BLACK,
         dashed: false,
         markers: true,
     });
     plot.to_svg()
+        .map_err(|message| ExperimentError::Figure { message })
 }
 
 /// Position error per 3D iteration, log scale.
-pub fn crater_convergence_svg(runs: &[CraterRun]) -> String {
+pub fn crater_convergence_svg(runs: &[CraterRun]) -> Result<String, ExperimentError> {
     let mut plot = Plot::new(
         "§6.1 crater: 3D solve convergence",
         "iteration (0 = 2D seed)",
@@ -120,15 +132,16 @@ pub fn crater_convergence_svg(runs: &[CraterRun]) -> String {
                 1e-3,
             ),
         ],
-        color: "#7f7f7f",
+        color: GREY,
         dashed: true,
         markers: false,
     });
     plot.to_svg()
+        .map_err(|message| ExperimentError::Figure { message })
 }
 
 /// Sweep: median iterations and median 2D miss (%) against roughness.
-pub fn sweep_svg(levels: &[LevelSummary]) -> String {
+pub fn sweep_svg(levels: &[LevelSummary]) -> Result<String, ExperimentError> {
     let mut plot = Plot::new(
         "§6.2 roughness sweep",
         "roughness ρ (m)",
@@ -170,6 +183,7 @@ pub fn sweep_svg(levels: &[LevelSummary]) -> String {
         markers: true,
     });
     plot.to_svg()
+        .map_err(|message| ExperimentError::Figure { message })
 }
 
 fn q3(q: &Option<Quantiles>, scale: f64, digits: usize) -> String {

@@ -267,13 +267,13 @@ pub fn write_outputs(results: &Results) -> Result<Vec<PathBuf>, ExperimentError>
     put("summary.json", json("the summary", results)?)?;
     put(
         "crater_paths.svg",
-        report::crater_paths_svg(&crate::setup::crater()?, &results.crater),
+        report::crater_paths_svg(&crate::setup::crater()?, &results.crater)?,
     )?;
     put(
         "crater_convergence.svg",
-        report::crater_convergence_svg(&results.crater),
+        report::crater_convergence_svg(&results.crater)?,
     )?;
-    put("sweep.svg", report::sweep_svg(&results.sweep))?;
+    put("sweep.svg", report::sweep_svg(&results.sweep)?)?;
     let p = dir.join("sweep_trials.csv");
     write_csv(&p, &results.sweep_trials)?;
     written.push(p);

@@ -33,6 +33,12 @@ pub enum ExperimentError {
     /// A lattice or lookup-table spec was rejected.
     #[error("lattice: {0}")]
     Lattice(#[from] roughtraj_lattice::LatticeError),
+    /// A result figure could not be drawn (plotters or the embedded font failed).
+    #[error("cannot draw a result figure: {message}")]
+    Figure {
+        /// What plotters reported.
+        message: String,
+    },
     /// An output file could not be written.
     #[error("cannot write {path}: {source}; check that the directory exists and is writable")]
     Io {

@@ -1,7 +1,9 @@
-//! A minimal SVG line-plot writer (axes, ticks, legend, polylines, circles): enough for the
-//! result figures without a plotting dependency.
+//! The result figures' line plots (axes, ticks, legend, polylines, circles), drawn with
+//! plotters to SVG in the embedded font ([`roughtraj_figures`], as the CLI's figures).
 
-use std::fmt::Write as _;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use roughtraj_figures::FONT;
 
 /// One data series.
 #[derive(Debug, Clone)]
@@ -10,8 +12,8 @@ pub struct Series {
     pub label: String,
     /// Points in data coordinates.
     pub points: Vec<(f64, f64)>,
-    /// Stroke colour (any SVG colour).
-    pub color: &'static str,
+    /// Stroke colour.
+    pub color: RGBColor,
     /// Dashed line.
     pub dashed: bool,
     /// Draw a dot at every point.
@@ -30,14 +32,26 @@ pub struct Plot {
     /// Series, drawn in order.
     pub series: Vec<Series>,
     /// Circles (centre x, centre y, radius, colour) in data coordinates, drawn under the series.
-    pub circles: Vec<(f64, f64, f64, &'static str)>,
+    pub circles: Vec<(f64, f64, f64, RGBColor)>,
     /// Plot the base-10 logarithm of y (non-positive values are dropped).
     pub log_y: bool,
     /// Same scale on both axes (for maps).
     pub equal_aspect: bool,
     /// Width and height in pixels.
-    pub size_px: (f64, f64),
+    pub size_px: (u32, u32),
 }
+
+/// Width of the legend column right of the axes, px.
+const LEGEND_W: u32 = 170;
+/// Height of the x axis' label area, px.
+const X_LABELS: u32 = 40;
+/// Width of the y axis' label area, px.
+const Y_LABELS: u32 = 55;
+/// Margin around the axes, px.
+const MARGIN: u32 = 10;
+
+/// The axes' pixel rectangle: columns and rows.
+type PixelArea = (std::ops::Range<i32>, std::ops::Range<i32>);
 
 impl Plot {
     /// An empty plot of 640×480 px.
@@ -50,169 +64,160 @@ impl Plot {
             circles: Vec::new(),
             log_y: false,
             equal_aspect: false,
-            size_px: (640.0, 480.0),
+            size_px: (640, 480),
         }
     }
 
     /// Renders the plot as an SVG document.
-    pub fn to_svg(&self) -> String {
-        let (w, h) = self.size_px;
-        let (ml, mr, mt, mb) = (70.0, 170.0, 40.0, 55.0);
-        let ty = |y: f64| {
-            if self.log_y {
-                if y > 0.0 { y.log10() } else { f64::NAN }
-            } else {
-                y
-            }
-        };
-        let mut pts = self
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|&(x, y)| (x, ty(y))));
+    pub fn to_svg(&self) -> Result<String, String> {
+        Ok(self.draw()?.0)
+    }
+
+    /// y as plotted.
+    fn ty(&self, y: f64) -> f64 {
+        if !self.log_y {
+            y
+        } else if y > 0.0 {
+            y.log10()
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Data bounds of everything drawn, padded; stretched to `aspect` (px width / height of
+    /// the axes) when the axes are equal.
+    fn bounds(&self, aspect: f64) -> Bounds {
         let mut b = Bounds::empty();
-        for (x, y) in &mut pts {
-            b.add(x, y);
+        for s in &self.series {
+            for &(x, y) in &s.points {
+                b.add(x, self.ty(y));
+            }
         }
         for &(cx, cy, r, _) in &self.circles {
-            b.add(cx - r, ty(cy - r));
-            b.add(cx + r, ty(cy + r));
+            b.add(cx - r, self.ty(cy - r));
+            b.add(cx + r, self.ty(cy + r));
         }
         b.finish();
-        let (pw, ph) = (w - ml - mr, h - mt - mb);
         if self.equal_aspect {
-            let scale = (pw / (b.x1 - b.x0)).min(ph / (b.y1 - b.y0));
+            let (w, h) = (b.x1 - b.x0, b.y1 - b.y0);
             let (cx, cy) = (0.5 * (b.x0 + b.x1), 0.5 * (b.y0 + b.y1));
-            let (hx, hy) = (0.5 * pw / scale, 0.5 * ph / scale);
-            b = Bounds {
-                x0: cx - hx,
-                x1: cx + hx,
-                y0: cy - hy,
-                y1: cy + hy,
-            };
-        }
-        let sx = |x: f64| ml + (x - b.x0) / (b.x1 - b.x0) * pw;
-        let sy = |y: f64| mt + ph - (y - b.y0) / (b.y1 - b.y0) * ph;
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
-        );
-        let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="22" text-anchor="middle" font-size="15">{}</text>"#,
-            ml + pw / 2.0,
-            esc(&self.title)
-        );
-        let _ = writeln!(
-            s,
-            r#"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
-        );
-        for t in ticks(b.x0, b.x1) {
-            let x = sx(t);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{x:.1}" y1="{mt}" x2="{x:.1}" y2="{:.1}" stroke="#ddd"/><text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
-                mt + ph,
-                mt + ph + 16.0,
-                fmt_tick(t)
-            );
-        }
-        for t in ticks(b.y0, b.y1) {
-            let y = sy(t);
-            let label = if self.log_y {
-                format!("1e{}", fmt_tick(t))
+            let (hw, hh) = if w / h < aspect {
+                (0.5 * h * aspect, 0.5 * h)
             } else {
-                fmt_tick(t)
+                (0.5 * w, 0.5 * w / aspect)
             };
-            let _ = writeln!(
-                s,
-                r##"<line x1="{ml}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{label}</text>"##,
-                ml + pw,
-                ml - 6.0,
-                y + 4.0
-            );
+            b = Bounds {
+                x0: cx - hw,
+                x1: cx + hw,
+                y0: cy - hh,
+                y1: cy + hh,
+            };
         }
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-            ml + pw / 2.0,
-            h - 14.0,
-            esc(&self.x_label)
-        );
-        let _ = writeln!(
-            s,
-            r#"<text transform="translate(18 {}) rotate(-90)" text-anchor="middle">{}</text>"#,
-            mt + ph / 2.0,
-            esc(&self.y_label)
-        );
-        let _ = writeln!(
-            s,
-            r#"<clipPath id="area"><rect x="{ml}" y="{mt}" width="{pw}" height="{ph}"/></clipPath><g clip-path="url(#area)">"#
-        );
+        b
+    }
+
+    /// The SVG and the axes' pixel rectangle.
+    fn draw(&self) -> Result<(String, PixelArea), String> {
+        roughtraj_figures::draw_svg(self.size_px, |root| {
+            self.draw_on(root).map_err(|e| e.to_string())
+        })
+    }
+
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<PixelArea, DrawingAreaErrorKind<DB::ErrorType>> {
+        root.fill(&WHITE)?;
+        let body = root.titled(&self.title, (FONT, 19))?;
+        let (w, h) = body.dim_in_pixel();
+        let (axes, legend) = body.split_horizontally(w.saturating_sub(LEGEND_W));
+        let (aw, _) = axes.dim_in_pixel();
+        let plot_w = aw.saturating_sub(Y_LABELS + 2 * MARGIN).max(10);
+        let plot_h = h.saturating_sub(X_LABELS + 2 * MARGIN).max(10);
+        let b = self.bounds(plot_w as f64 / plot_h as f64);
+        let mut chart = ChartBuilder::on(&axes)
+            .margin(MARGIN)
+            .x_label_area_size(X_LABELS)
+            .y_label_area_size(Y_LABELS)
+            .build_cartesian_2d(b.x0..b.x1, b.y0..b.y1)?;
+        let log_y = self.log_y;
+        let y_tick = move |v: &f64| {
+            if log_y {
+                format!("1e{}", fmt_tick(*v))
+            } else {
+                fmt_tick(*v)
+            }
+        };
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label.as_str())
+            .y_desc(self.y_label.as_str())
+            .x_label_formatter(&|v| fmt_tick(*v))
+            .y_label_formatter(&y_tick)
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 15))
+            .bold_line_style(RGBColor(221, 221, 221))
+            .light_line_style(TRANSPARENT)
+            .draw()?;
+        // The axes' box.
+        chart.draw_series([Rectangle::new(
+            [(b.x0, b.y0), (b.x1, b.y1)],
+            BLACK.stroke_width(1),
+        )])?;
         for &(cx, cy, r, color) in &self.circles {
-            let rx = r / (b.x1 - b.x0) * pw;
-            let ry = r / (b.y1 - b.y0) * ph;
-            let _ = writeln!(
-                s,
-                r#"<ellipse cx="{:.1}" cy="{:.1}" rx="{rx:.1}" ry="{ry:.1}" fill="none" stroke="{color}" stroke-width="1.5"/>"#,
-                sx(cx),
-                sy(ty(cy))
-            );
+            let ring: Vec<(f64, f64)> = (0..=96)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / 96.0;
+                    (cx + r * a.cos(), self.ty(cy + r * a.sin()))
+                })
+                .collect();
+            chart.draw_series([PathElement::new(ring, color.stroke_width(2))])?;
         }
         for series in &self.series {
-            let path: Vec<String> = series
+            let points: Vec<(f64, f64)> = series
                 .points
                 .iter()
-                .map(|&(x, y)| (x, ty(y)))
+                .map(|&(x, y)| (x, self.ty(y)))
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .map(|(x, y)| format!("{:.1},{:.1}", sx(x), sy(y)))
                 .collect();
-            let dash = if series.dashed {
-                r#" stroke-dasharray="6 4""#
-            } else {
-                ""
-            };
-            if path.len() > 1 {
-                let _ = writeln!(
-                    s,
-                    r#"<polyline fill="none" stroke="{}" stroke-width="2"{dash} points="{}"/>"#,
-                    series.color,
-                    path.join(" ")
-                );
-            }
-            if series.markers || path.len() == 1 {
-                for p in &path {
-                    let (x, y) = p.split_once(',').unwrap_or(("0", "0"));
-                    let _ = writeln!(
-                        s,
-                        r#"<circle cx="{x}" cy="{y}" r="3.5" fill="{}"/>"#,
-                        series.color
-                    );
+            let style = series.color.stroke_width(2);
+            if points.len() > 1 {
+                if series.dashed {
+                    chart.draw_series(DashedLineSeries::new(points.clone(), 6, 4, style))?;
+                } else {
+                    chart.draw_series(LineSeries::new(points.clone(), style))?;
                 }
             }
+            if series.markers || points.len() == 1 {
+                chart.draw_series(
+                    points
+                        .iter()
+                        .map(|&p| Circle::new(p, 3.5, series.color.filled())),
+                )?;
+            }
         }
-        let _ = writeln!(s, "</g>");
+        // The legend, right of the axes: a line sample and the label per series.
         for (i, series) in self.series.iter().enumerate() {
-            let y = mt + 12.0 + 18.0 * i as f64;
-            let x = ml + pw + 12.0;
-            let dash = if series.dashed {
-                r#" stroke-dasharray="6 4""#
+            let y = MARGIN as i32 + 12 + 20 * i as i32;
+            let sample = vec![(8, y), (30, y)];
+            let style = series.color.stroke_width(2);
+            if series.dashed {
+                legend.draw(&PathElement::new(vec![(8, y), (14, y)], style))?;
+                legend.draw(&PathElement::new(vec![(18, y), (24, y)], style))?;
             } else {
-                ""
-            };
-            let _ = writeln!(
-                s,
-                r#"<line x1="{x}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="2"{dash}/><text x="{}" y="{}">{}</text>"#,
-                x + 22.0,
-                series.color,
-                x + 28.0,
-                y + 4.0,
-                esc(&series.label)
-            );
+                legend.draw(&PathElement::new(sample, style))?;
+            }
+            legend.draw(&Text::new(
+                series.label.clone(),
+                (36, y - 7),
+                (FONT, 14).into_font(),
+            ))?;
         }
-        let _ = writeln!(s, "</svg>");
-        s
+        let coord = chart.as_coord_spec();
+        Ok((
+            coord.get_x_axis_pixel_range(),
+            coord.get_y_axis_pixel_range(),
+        ))
     }
 }
 
@@ -258,75 +263,91 @@ impl Bounds {
     }
 }
 
-/// Four to eight "nice" tick values (1, 2, 5 × 10^k spacing) inside [lo, hi].
-fn ticks(lo: f64, hi: f64) -> Vec<f64> {
-    let raw = (hi - lo) / 8.0;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    let mut t = (lo / step).ceil() * step;
-    let mut out = Vec::new();
-    while t <= hi + 1e-9 * step && out.len() < 50 {
-        out.push(if t.abs() < 1e-9 * step { 0.0 } else { t });
-        t += step;
-    }
-    out
-}
-
+/// A tick label: three decimals at most, trailing zeros dropped, no `-0`.
 fn fmt_tick(t: f64) -> String {
     let s = format!("{t:.3}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
-}
-
-fn esc(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
 }
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
+
     use super::*;
 
     #[test]
-    fn ticks_are_nice_and_cover_the_range() {
-        assert_eq!(ticks(0.0, 10.0), vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
-        let t = ticks(-0.37, 0.81);
-        assert_eq!(t.first().copied(), Some(-0.2));
-        assert!(t.windows(2).all(|w| ((w[1] - w[0]) - 0.2).abs() < 1e-12));
+    fn tick_labels_are_short() {
+        assert_eq!(fmt_tick(2.0), "2");
+        assert_eq!(fmt_tick(-0.25), "-0.25");
+        assert_eq!(fmt_tick(-0.0001), "0");
+        assert_eq!(fmt_tick(1.0 / 3.0), "0.333");
     }
 
     #[test]
     fn svg_is_well_formed_and_maps_points_inside_the_axes() {
         let mut plot = Plot::new("a < b & c", "x (m)", "y (m)");
+        let blue = RGBColor(0, 0, 255);
         plot.series.push(Series {
             label: "line".into(),
             points: vec![(0.0, 0.0), (1.0, 2.0), (2.0, 1.0)],
-            color: "blue",
-            dashed: true,
+            color: blue,
+            dashed: false,
             markers: true,
         });
-        plot.circles.push((1.0, 1.0, 0.5, "grey"));
-        let svg = plot.to_svg();
-        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        plot.circles.push((1.0, 1.0, 0.5, RGBColor(128, 128, 128)));
+        let (svg, (cols, rows)) = plot.draw().unwrap();
         assert!(svg.contains("a &lt; b &amp; c"));
-        // every polyline vertex lies inside the axes rectangle (70..470 × 40..425 px)
-        let line = svg.lines().find(|l| l.starts_with("<polyline")).unwrap();
-        let pts = line
-            .split("points=\"")
-            .nth(1)
-            .unwrap()
-            .trim_end_matches("\"/>");
-        for p in pts.split(' ') {
+        // It parses and rasterises (well-formed), text in the embedded font.
+        let pixmap = roughtraj_figures::rasterise(&svg).unwrap();
+        assert_eq!((pixmap.width(), pixmap.height()), (640, 480));
+        // Every vertex of the blue polyline lies inside the axes rectangle.
+        let line = svg
+            .lines()
+            .find(|l| l.starts_with("<polyline") && l.contains("#0000FF"))
+            .unwrap();
+        let pts = line.split("points=\"").nth(1).unwrap();
+        let pts = &pts[..pts.find('"').unwrap()];
+        let mut n = 0;
+        for p in pts.split_whitespace() {
             let (x, y) = p.split_once(',').unwrap();
-            let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
-            assert!(
-                (70.0..=470.0).contains(&x) && (40.0..=425.0).contains(&y),
-                "{x},{y}"
-            );
+            let (x, y): (i32, i32) = (x.parse().unwrap(), y.parse().unwrap());
+            assert!(cols.contains(&x) && rows.contains(&y), "{x},{y}");
+            n += 1;
         }
+        assert_eq!(n, 3);
+    }
+
+    #[test]
+    fn equal_aspect_gives_both_axes_one_scale() {
+        let mut plot = Plot::new("map", "x", "y");
+        plot.equal_aspect = true;
+        plot.series.push(Series {
+            label: "diagonal".into(),
+            points: vec![(0.0, 0.0), (1.0, 1.0)],
+            color: RGBColor(0, 0, 255),
+            dashed: false,
+            markers: false,
+        });
+        let (svg, _) = plot.draw().unwrap();
+        let line = svg.lines().find(|l| l.starts_with("<polyline")).unwrap();
+        let pts = line.split("points=\"").nth(1).unwrap();
+        let pts = &pts[..pts.find('"').unwrap()];
+        let v: Vec<(f64, f64)> = pts
+            .split_whitespace()
+            .map(|p| {
+                let (x, y) = p.split_once(',').unwrap();
+                (x.parse().unwrap(), y.parse().unwrap())
+            })
+            .collect();
+        let (dx, dy) = (v[1].0 - v[0].0, v[0].1 - v[1].1);
+        assert!(
+            dx > 100.0 && (dx - dy).abs() <= 2.0,
+            "{dx} px across, {dy} px up"
+        );
     }
 }

@@ -26,7 +26,7 @@ use roughtraj::{HazardReport, Preset, Vehicle, VehicleSpec};
 pub(crate) use chart::ramp;
 pub use chart::{HAZARD, HAZARD_MARKER_OPACITY};
 pub(crate) use raster::{FONT, draw_to};
-pub use raster::{RasterError, png_bytes, rasterise};
+pub use raster::{Pixmap, RasterError, png_bytes, rasterise};
 pub use top_view::{HAZARD_MARKER_RADIUS_PX, TopViewMapping};
 
 use crate::CliError;
