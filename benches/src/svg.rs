@@ -334,7 +334,10 @@ mod tests {
             markers: false,
         });
         let (svg, _) = plot.draw().unwrap();
-        let line = svg.lines().find(|l| l.starts_with("<polyline")).unwrap();
+        let line = svg
+            .lines()
+            .find(|l| l.starts_with("<polyline") && l.contains("#0000FF"))
+            .unwrap();
         let pts = line.split("points=\"").nth(1).unwrap();
         let pts = &pts[..pts.find('"').unwrap()];
         let v: Vec<(f64, f64)> = pts
