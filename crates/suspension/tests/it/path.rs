@@ -1,11 +1,11 @@
 //! The short entry points: `settle_cold`, `settle_from`, and `settle_path` / `settle_next`
 //! (warm starts along a path, checked against cold settles of every pose).
 
-use roughtraj_suspension::terrain::Domain;
 use roughtraj_suspension::{
     Configuration, ContactModel, PATH_WARM_START_DISTANCE_M, PlanarPose, RockerBogie, SettleError,
     SettleOptions, Settler,
 };
+use roughtraj_terrain::Domain;
 
 use crate::common::Waves;
 
