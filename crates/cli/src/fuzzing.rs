@@ -299,7 +299,7 @@ pub fn settle_plan(data: &[u8]) {
         .build(Path::new("."))
         .expect("invariant: the fuzz terrain's parameters are in range");
     let vehicle = Vehicle::rocky7();
-    let tolerance = vehicle.settle.tolerance_m;
+    let tolerance = vehicle.settle_options().tolerance_m;
     let mut settler = vehicle.settler();
     let pose = PlanarPose {
         x: u.range(-5.0, 5.0),

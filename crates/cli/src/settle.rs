@@ -489,7 +489,14 @@ pub fn run(args: &SettleArgs, limits: &ReadLimits) -> Result<(), CliError> {
     let (model, _) = crate::vehicle_cmd::resolve(&args.vehicle)?;
     let mut vehicle = Vehicle::from_model(model).with_contact(contact);
     if let Some(tolerance_m) = args.tolerance {
-        vehicle.settle.tolerance_m = tolerance_m;
+        // `--tolerance` is parsed as a positive finite length, so these options are valid.
+        let options = roughtraj::suspension::SettleOptions {
+            tolerance_m,
+            ..*vehicle.settle_options()
+        };
+        vehicle
+            .set_settle_options(options)
+            .expect("invariant: --tolerance is parsed as a positive finite length");
     }
     let mut settler = vehicle.settler();
     let mut batch = Batch::new(&mut settler, terrain.as_ref());

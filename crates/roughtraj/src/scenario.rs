@@ -140,7 +140,22 @@ impl VehicleSpec {
         v.contact = self.contact;
         v.simulation = self.simulation;
         if let Some(s) = self.settle {
-            v.settle = s;
+            v.set_settle_options(s).map_err(|e| {
+                PlanError::Vehicle(VehicleError::Invalid {
+                    origin: PathBuf::from("[vehicle.settle]"),
+                    line: None,
+                    issue: roughtraj_vehicle::Issue {
+                        field: match &e {
+                            roughtraj_suspension::SettleError::InvalidOptions { field, .. } => {
+                                format!("vehicle.settle.{field}")
+                            }
+                            _ => "vehicle.settle".to_string(),
+                        },
+                        message: e.to_string(),
+                    },
+                    more: 0,
+                })
+            })?;
         }
         Ok(v)
     }

@@ -21,8 +21,10 @@ pub struct Vehicle {
     pub suspension: SharedSuspension,
     /// How wheels touch the ground.
     pub contact: ContactModel,
-    /// Suspension solver settings.
-    pub settle: SettleOptions,
+    /// Suspension solver settings: valid by construction ([`settle_options`](Self::settle_options),
+    /// [`set_settle_options`](Self::set_settle_options)), so [`settler`](Self::settler) cannot
+    /// fail.
+    settle: SettleOptions,
     /// Rate kinematics, actuator dynamics and slip.
     pub actuation: Actuation,
     /// Forward simulation settings (integrator, step sizes).
@@ -116,18 +118,37 @@ impl Vehicle {
     /// is not finite, which the vehicle's validation reports, leaves the wheels' centroid).
     ///
     /// # Panics
-    /// If [`settle`](Self::settle) holds invalid options (a vehicle from a preset, a file or a
-    /// validated scenario never does); [`try_settler`](Self::try_settler) reports them instead.
+    /// Never: the settle options are validated when they are set, and the suspension when the
+    /// vehicle is built.
     pub fn settler(&self) -> Settler<SharedSuspension> {
-        self.try_settler()
-            .expect("invariant: a vehicle's settle options are validated before it settles (use try_settler for unchecked ones)")
+        self.try_settler().expect(
+            "invariant: a vehicle's settle options are validated when set (set_settle_options)",
+        )
     }
 
-    /// [`settler`](Self::settler), with invalid settle options as an error.
+    /// The suspension solver's settings.
+    pub fn settle_options(&self) -> &SettleOptions {
+        &self.settle
+    }
+
+    /// Replaces the suspension solver's settings, after checking them.
     ///
     /// # Errors
     /// [`SettleError::InvalidOptions`](roughtraj_suspension::SettleError::InvalidOptions)
-    /// naming the bad field of [`settle`](Self::settle).
+    /// naming the bad field; the vehicle keeps its settings.
+    pub fn set_settle_options(
+        &mut self,
+        options: SettleOptions,
+    ) -> Result<(), roughtraj_suspension::SettleError> {
+        options.validate()?;
+        self.settle = options;
+        Ok(())
+    }
+
+    /// [`settler`](Self::settler), with a settler the suspension solver refuses as an error.
+    ///
+    /// # Errors
+    /// [`SettleError`](roughtraj_suspension::SettleError) from `Settler::new`.
     pub fn try_settler(
         &self,
     ) -> Result<Settler<SharedSuspension>, roughtraj_suspension::SettleError> {

@@ -163,3 +163,30 @@ fn vehicles_parse_from_text_and_actuation_overrides_keep_the_layout() {
             .layout()
     );
 }
+
+#[test]
+fn invalid_settle_options_are_refused_when_set_and_the_settler_cannot_fail() {
+    let mut vehicle = roughtraj::Vehicle::rocky7();
+    let before = *vehicle.settle_options();
+    let bad = roughtraj::suspension::SettleOptions {
+        contact_tolerance_m: -1.0,
+        ..before
+    };
+    match vehicle.set_settle_options(bad) {
+        Err(roughtraj::suspension::SettleError::InvalidOptions { field, .. }) => {
+            assert_eq!(field, "contact_tolerance_m");
+        }
+        other => panic!("expected InvalidOptions, got {other:?}"),
+    }
+    assert_eq!(
+        *vehicle.settle_options(),
+        before,
+        "a refused change keeps the old options"
+    );
+    let tighter = roughtraj::suspension::SettleOptions {
+        tolerance_m: 1e-11,
+        ..before
+    };
+    vehicle.set_settle_options(tighter).unwrap();
+    assert_eq!(vehicle.settler().options().tolerance_m, 1e-11);
+}
