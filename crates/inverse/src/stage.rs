@@ -10,10 +10,6 @@ use crate::goal::{Component, Goal, TerminalError, Tolerances};
 use crate::problem::{KnownEvaluation, TrajectoryProblem};
 use crate::{InverseError, IterationSummary, JacobianStrategy, StageKind, StageSummary};
 
-/// Runs one Newton solve of `controls` against the goal on `terrain`. The returned point is
-/// simulated once more for its full terminal error — as a recorded trajectory when `record`
-/// (the caller needs it anyway), terminal-only otherwise.
-#[allow(clippy::too_many_arguments)]
 /// How one Newton solve is set up.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct StageConfig<'a> {
@@ -44,7 +40,9 @@ const DURATION_TRUST_FRACTION: f64 = 0.5;
 const MIN_DURATION_FRACTION: f64 = 1e-3;
 
 /// Solves the trajectory problem with Newton's method from `controls`; returns the stage
-/// report and (with `config.record`) the returned point's trajectory.
+/// report and (with `config.record`) the returned point's trajectory. The returned point is
+/// simulated once more for its full terminal error when the last evaluation was elsewhere — as
+/// a recorded trajectory when `record` (the caller needs it anyway), terminal-only otherwise.
 pub(crate) fn newton_stage<S: Suspension, A: ActuationModel, T: Terrain + ?Sized>(
     sim: &mut Simulator<S, A>,
     terrain: &T,
