@@ -501,17 +501,12 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         steps: Option<usize>,
         attitudes: &[Attitude],
     ) -> Result<VehicleState, ForwardError> {
-        if attitudes.is_empty() {
-            return Err(ForwardError::NoAttitudes);
-        }
-        let flat = Plane::FLAT;
-        self.run(
-            &flat,
+        self.replay(
             start,
             controls,
             steps,
             AttitudeSource::Replay(attitudes),
-            &mut |_| {},
+            attitudes.is_empty(),
         )
     }
 
@@ -533,18 +528,29 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         steps: Option<usize>,
         points: &[ReplayPoint],
     ) -> Result<VehicleState, ForwardError> {
-        if points.is_empty() {
-            return Err(ForwardError::NoAttitudes);
-        }
-        let flat = Plane::FLAT;
-        self.run(
-            &flat,
+        self.replay(
             start,
             controls,
             steps,
             AttitudeSource::ReplayLinear(points),
-            &mut |_| {},
+            points.is_empty(),
         )
+    }
+
+    /// A terminal-only simulation whose attitudes come from `source` (a replay: the terrain is
+    /// not queried); `NoAttitudes` when the replay has none.
+    fn replay<C: Controls>(
+        &mut self,
+        start: &StartState,
+        controls: &C,
+        steps: Option<usize>,
+        source: AttitudeSource<'_>,
+        empty: bool,
+    ) -> Result<VehicleState, ForwardError> {
+        if empty {
+            return Err(ForwardError::NoAttitudes);
+        }
+        self.run(&Plane::FLAT, start, controls, steps, source, &mut |_| {})
     }
 
     /// Simulates and hands every sample (the start included) to `sink` as it is computed;
