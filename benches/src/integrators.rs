@@ -32,6 +32,9 @@ pub struct Candidate {
     pub max_dt_s: f64,
     /// The full default step rule (terrain and actuator fractions on) rather than fixed steps.
     pub default_rule: bool,
+    /// RK4's third stage predicted from the second (the default) rather than settled
+    /// ([`SimOptions::predict_third_stage`]).
+    pub predict_third_stage: bool,
 }
 
 /// The default forward model, with its whole step rule.
@@ -42,6 +45,7 @@ pub fn default_candidate() -> Candidate {
         max_ds_m: d.max_ds_m,
         max_dt_s: d.max_dt_s,
         default_rule: true,
+        predict_third_stage: d.predict_third_stage,
     }
 }
 
@@ -50,7 +54,10 @@ impl Candidate {
     /// fractions switched off), or the default rule.
     pub fn options(&self) -> SimOptions {
         if self.default_rule {
-            return SimOptions::default();
+            return SimOptions {
+                predict_third_stage: self.predict_third_stage,
+                ..SimOptions::default()
+            };
         }
         SimOptions {
             integrator: self.integrator,
@@ -58,14 +65,20 @@ impl Candidate {
             max_dt_s: self.max_dt_s,
             terrain_step_fraction: 1e12,
             actuator_step_fraction: 1e12,
+            predict_third_stage: self.predict_third_stage,
             ..SimOptions::default()
         }
     }
 
     /// A label such as `rk4 5 cm / 100 ms`.
     pub fn label(&self) -> String {
+        let settled = if self.integrator == Integrator::Rk4 && !self.predict_third_stage {
+            ", every stage settled"
+        } else {
+            ""
+        };
         if self.default_rule {
-            return "**default** (rk4 ≤ 20 cm, ≤ ½ cell, cubic-hold lags)".to_string();
+            return format!("**default** (rk4 ≤ 20 cm, ≤ ½ cell, cubic-hold lags{settled})");
         }
         let name = match self.integrator {
             Integrator::Euler => "euler",
@@ -73,7 +86,7 @@ impl Candidate {
             Integrator::Rk4 => "rk4",
         };
         format!(
-            "{name} {:.1} cm / {:.0} ms",
+            "{name} {:.1} cm / {:.0} ms{settled}",
             100.0 * self.max_ds_m,
             1e3 * self.max_dt_s
         )
@@ -87,9 +100,14 @@ pub fn candidates() -> Vec<Candidate> {
         max_ds_m,
         max_dt_s,
         default_rule: false,
+        predict_third_stage: true,
     };
     vec![
         default_candidate(),
+        Candidate {
+            predict_third_stage: false,
+            ..default_candidate()
+        },
         c(Integrator::Euler, 0.025, 0.05),
         c(Integrator::Euler, 0.01, 0.02),
         c(Integrator::Euler, 0.005, 0.01),
@@ -103,20 +121,22 @@ pub fn candidates() -> Vec<Candidate> {
     ]
 }
 
-/// The reference: RK4 with 1 mm / 1 ms steps.
+/// The reference: RK4 with 1 mm / 1 ms steps, every stage settled.
 pub const REFERENCE: Candidate = Candidate {
     integrator: Integrator::Rk4,
     max_ds_m: 0.001,
     max_dt_s: 0.001,
     default_rule: false,
+    predict_third_stage: false,
 };
 
-/// The reference's own check: RK4 with 2 mm / 2 ms steps.
+/// The reference's own check: RK4 with 2 mm / 2 ms steps, every stage settled.
 pub const REFERENCE_CHECK: Candidate = Candidate {
     integrator: Integrator::Rk4,
     max_ds_m: 0.002,
     max_dt_s: 0.002,
     default_rule: false,
+    predict_third_stage: false,
 };
 
 /// One case's measurement for one candidate.

@@ -19,9 +19,10 @@ pub enum Integrator {
     /// Explicit midpoint (RK2): the suspension is also settled at the half-step pose, and the
     /// actuators stepped to the half step. Second order.
     Midpoint,
-    /// Classical Runge–Kutta 4: the suspension is settled at the three intermediate poses and
-    /// the actuators are stepped to the half step and to the step's end, so every stage sees
-    /// the achieved velocity at its time. Fourth order with memoryless actuation (ideal, slip);
+    /// Classical Runge–Kutta 4: the suspension is settled at the intermediate poses (the third
+    /// stage's attitude predicted from the second's settle by default, see
+    /// [`SimOptions::predict_third_stage`]) and the actuators are stepped to the half step and
+    /// to the step's end, so every stage sees the achieved velocity at its time. Fourth order with memoryless actuation (ideal, slip);
     /// with actuator dynamics the order is that of their discretisation (second for lags with
     /// linear hold). The default.
     #[default]
@@ -69,6 +70,14 @@ pub struct SimOptions {
     /// cubic hold are exact for cubic commands and need no such bound: their steps are the
     /// ideal actuators'.
     pub actuator_step_fraction: f64,
+    /// RK4 only: the third stage takes its attitude from the second stage's settle, corrected
+    /// to first order for the pose difference (`a₂ + (∂a/∂pose)₂·(p₃ − p₂)`, the rates the
+    /// settle keeps, [`Configuration::attitude_rates`]) instead of settling again. The two
+    /// stages are at the same time and their poses differ by `h/2·(k₂ − k₁)` = O(h²), so the
+    /// prediction's error is O(h⁴) and the step's O(h⁵): the scheme stays fourth order, with a
+    /// quarter fewer settles (docs/models.md measures both). A stage whose second-stage settle
+    /// kept no rates (a lifted wheel, a locked joint) is settled. `false` settles every stage.
+    pub predict_third_stage: bool,
 }
 
 /// The defaults (RK4, steps of at most 20 cm / 0.4 s, half a grid cell, 0.4 of the shortest
@@ -85,6 +94,7 @@ impl Default for SimOptions {
             terrain_mode: TerrainMode::Full,
             terrain_step_fraction: 0.5,
             actuator_step_fraction: 0.4,
+            predict_third_stage: true,
         }
     }
 }
@@ -613,8 +623,27 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         step: usize,
         t: f64,
     ) -> Result<Option<Configuration>, ForwardError> {
+        let mut out = None;
+        self.settle_into(terrain, source, pose, seed, step, t, &mut out)?;
+        Ok(out)
+    }
+
+    /// Settles at `pose` into `out`, in place (`None` for a replayed or level attitude): the
+    /// stages' configurations live in slots kept between steps, so a settle copies none.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn settle_into<T: Terrain + ?Sized>(
+        &mut self,
+        terrain: &T,
+        source: AttitudeSource<'_>,
+        pose: Pose3,
+        seed: Option<&Configuration>,
+        step: usize,
+        t: f64,
+        out: &mut Option<Configuration>,
+    ) -> Result<(), ForwardError> {
         if !matches!(source, AttitudeSource::Settle) {
-            return Ok(None);
+            *out = None;
+            return Ok(());
         }
         let n_wheels = self.settler.suspension().wheel_count();
         let steering: &[f64] = if n_wheels == self.actuation.wheel_count() && n_wheels <= MAX_WHEELS
@@ -630,10 +659,10 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
             y: pose.y,
             yaw: pose.yaw,
         };
-        match self.settler.settle(terrain, planar, seed, steering) {
-            Ok(c) => Ok(Some(c)),
-            Err(source) => Err(map_settle_error(source, step, t, pose)),
-        }
+        let slot = out.get_or_insert_with(Configuration::default);
+        self.settler
+            .settle_into(terrain, planar, seed, steering, slot)
+            .map_err(|source| map_settle_error(source, step, t, pose))
     }
 
     /// Checks a simulation's inputs (a finite start, a positive finite duration) and returns
@@ -759,6 +788,14 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         let mut state = make_state(0.0, pose, config, cmd0, u, 0.0, 0);
         sink(&state);
 
+        // The stages' configurations, each settled in place in its slot (the step's end in
+        // `state`'s): no kilobyte copies per settle.
+        let (mut c2, mut c3, mut c4): (
+            Option<Configuration>,
+            Option<Configuration>,
+            Option<Configuration>,
+        ) = (None, None, None);
+        let mut previous: Option<Configuration>;
         for k in 0..n {
             let t0 = k as f64 * dt;
             let t1 = if k + 1 == n { t_f } else { (k + 1) as f64 * dt };
@@ -784,7 +821,7 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .step(h, cmd1, attitude)
                         .map_err(actuation_error(k + 1, t1))?;
                     let r = rate(pose, attitude, u);
-                    (advance(pose, r, h), u.v.abs() * h, u1, None)
+                    (advance(pose, r, h), u.v.abs() * h, u1, Nearest::Start)
                 }
                 Integrator::Midpoint => {
                     let um = self
@@ -793,15 +830,15 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .map_err(actuation_error(k + 1, tm))?;
                     let r1 = rate(pose, attitude, u);
                     let pm = advance(pose, r1, 0.5 * h);
-                    let cm =
-                        self.settle(terrain, source, pm, state.configuration.as_ref(), k + 1, tm)?;
-                    let am = replayed(k, 0.5, pm).unwrap_or_else(|| attitude_of(cm.as_ref()));
+                    let seed = state.configuration.as_ref();
+                    self.settle_into(terrain, source, pm, seed, k + 1, tm, &mut c2)?;
+                    let am = replayed(k, 0.5, pm).unwrap_or_else(|| attitude_of(c2.as_ref()));
                     let r2 = rate(pm, am, um);
                     let u1 = self
                         .actuation
                         .step(h - 0.5 * h, cmd1, am)
                         .map_err(actuation_error(k + 1, t1))?;
-                    (advance(pose, r2, h), um.v.abs() * h, u1, cm)
+                    (advance(pose, r2, h), um.v.abs() * h, u1, Nearest::Second)
                 }
                 Integrator::Rk4 => {
                     let um = self
@@ -810,20 +847,32 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .map_err(actuation_error(k + 1, tm))?;
                     let k1 = rate(pose, attitude, u);
                     let p2 = advance(pose, k1, 0.5 * h);
-                    let c2 =
-                        self.settle(terrain, source, p2, state.configuration.as_ref(), k + 1, tm)?;
+                    let seed = state.configuration.as_ref();
+                    self.settle_into(terrain, source, p2, seed, k + 1, tm, &mut c2)?;
                     let a2 = replayed(k, 0.5, p2).unwrap_or_else(|| attitude_of(c2.as_ref()));
                     let k2 = rate(p2, a2, um);
                     let p3 = advance(pose, k2, 0.5 * h);
-                    let c3 = self.settle(terrain, source, p3, c2.as_ref(), k + 1, tm)?;
-                    let a3 = replayed(k, 0.5, p3).unwrap_or_else(|| attitude_of(c3.as_ref()));
+                    let predicted = self.third_stage_prediction(source, c2.as_ref(), p3);
+                    let a3 = match predicted {
+                        Some((a3, _)) => a3,
+                        None => {
+                            self.settle_into(terrain, source, p3, c2.as_ref(), k + 1, tm, &mut c3)?;
+                            replayed(k, 0.5, p3).unwrap_or_else(|| attitude_of(c3.as_ref()))
+                        }
+                    };
                     let k3 = rate(p3, a3, um);
                     let u1 = self
                         .actuation
                         .step(h - 0.5 * h, cmd1, a3)
                         .map_err(actuation_error(k + 1, t1))?;
                     let p4 = advance(pose, k3, h);
-                    let c4 = self.settle(terrain, source, p4, c3.as_ref(), k + 1, t1)?;
+                    // A predicted third stage leaves its slot stale: seed from the second.
+                    let seed = if predicted.is_some() {
+                        c2.as_ref()
+                    } else {
+                        c3.as_ref()
+                    };
+                    self.settle_into(terrain, source, p4, seed, k + 1, t1, &mut c4)?;
                     let a4 = replayed(k, 1.0, p4).unwrap_or_else(|| attitude_of(c4.as_ref()));
                     let k4 = rate(p4, a4, u1);
                     let r = Rate {
@@ -832,27 +881,78 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         dyaw: (k1.dyaw + 2.0 * k2.dyaw + 2.0 * k3.dyaw + k4.dyaw) / 6.0,
                     };
                     let ds = (u.v.abs() + 4.0 * um.v.abs() + u1.v.abs()) / 6.0 * h;
-                    (advance(pose, r, h), ds, u1, c4)
+                    (advance(pose, r, h), ds, u1, Nearest::Fourth)
                 }
             };
             if !(next.x.is_finite() && next.y.is_finite() && next.yaw.is_finite()) {
                 return Err(ForwardError::NonFiniteState { step: k + 1, t: t1 });
             }
             pose = next;
-            let config = self.settle(
+            let seed = match nearest {
+                Nearest::Second => c2.as_ref(),
+                Nearest::Fourth => c4.as_ref(),
+                Nearest::Start => {
+                    // Euler: the step's start seeds its end, which is settled in its place.
+                    previous = state.configuration;
+                    previous.as_ref()
+                }
+            };
+            self.settle_into(
                 terrain,
                 source,
                 pose,
-                nearest.as_ref().or(state.configuration.as_ref()),
+                seed,
                 k + 1,
                 t1,
+                &mut state.configuration,
             )?;
             u = u1;
-            state = make_state(t1, pose, config, cmd1, u, state.arc_length + ds, k + 1);
+            let arc_length = state.arc_length + ds;
+            refresh_state(&mut state, t1, pose, cmd1, u, arc_length, k + 1);
             sink(&state);
         }
         Ok(state)
     }
+}
+
+impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
+    /// RK4's third stage from its second (see [`SimOptions::predict_third_stage`]): the
+    /// attitude at `p3` predicted from `c2`, settled at the second stage's pose, and the rates
+    /// `∂(roll, pitch)/∂(x, y, yaw)` it used; `None` when the stage must be settled (prediction
+    /// off, a replayed or level attitude, or a second stage that kept no rates).
+    pub(crate) fn third_stage_prediction(
+        &self,
+        source: AttitudeSource<'_>,
+        c2: Option<&Configuration>,
+        p3: Pose3,
+    ) -> Option<(Attitude, [[f64; 3]; 2])> {
+        if !(self.options.predict_third_stage && matches!(source, AttitudeSource::Settle)) {
+            return None;
+        }
+        let c2 = c2?;
+        let rates = c2.attitude_rates()?;
+        let from = c2.pose();
+        let d = [p3.x - from.x, p3.y - from.y, wrap_angle(p3.yaw - from.yaw)];
+        let dot = |r: &[f64; 3]| r[0] * d[0] + r[1] * d[1] + r[2] * d[2];
+        Some((
+            Attitude {
+                roll: c2.roll + dot(&rates[0]),
+                pitch: c2.pitch + dot(&rates[1]),
+            },
+            rates,
+        ))
+    }
+}
+
+/// Which configuration seeds a step's end settle.
+#[derive(Debug, Clone, Copy)]
+enum Nearest {
+    /// The step's start (Euler).
+    Start,
+    /// The half step (midpoint).
+    Second,
+    /// The fourth stage (RK4).
+    Fourth,
 }
 
 pub(crate) fn map_settle_error(
@@ -886,6 +986,33 @@ pub(crate) fn attitude_of(config: Option<&Configuration>) -> Attitude {
         roll: c.roll,
         pitch: c.pitch,
     })
+}
+
+/// `state` moved to the sample at `t` (its configuration already settled there, in place).
+fn refresh_state(
+    state: &mut VehicleState,
+    t: f64,
+    pose: Pose3,
+    cmd: BodyVelocity,
+    u: BodyVelocity,
+    arc_length: f64,
+    step: usize,
+) {
+    let config = state.configuration.as_ref();
+    state.t = t;
+    state.x = pose.x;
+    state.y = pose.y;
+    state.z = config.map_or(0.0, |c| c.z);
+    state.roll = config.map_or(0.0, |c| c.roll);
+    state.pitch = config.map_or(0.0, |c| c.pitch);
+    state.yaw = wrap_angle(pose.yaw);
+    state.yaw_unwrapped = pose.yaw;
+    state.v_cmd = cmd.v;
+    state.omega_cmd = cmd.omega;
+    state.v = u.v;
+    state.omega = u.omega;
+    state.arc_length = arc_length;
+    state.step = step;
 }
 
 pub(crate) fn make_state(

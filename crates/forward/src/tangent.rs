@@ -17,7 +17,10 @@
 //!   the settled contact; its derivative comes from the implicit function theorem on the
 //!   converged contact system ([`Settler::sensitivity`](roughtraj_suspension::Settler::sensitivity)),
 //!   applied to the pose's and the steering's derivatives;
-//! * **integrator**: each Euler, midpoint or RK4 stage differentiated as written.
+//! * **integrator**: each Euler, midpoint or RK4 stage differentiated as written; RK4's
+//!   predicted third stage ([`SimOptions::predict_third_stage`](crate::SimOptions)) through
+//!   its prediction, whose rates' own derivative is taken from the settled third stage (exact
+//!   to second order in the stages' offset; docs/models.md §5).
 //!
 //! At the non-differentiable points of the model (an actuator exactly at a saturation or
 //! rate bound, a slip table's knot, a level attitude under slope-dependent slip, the settle's
@@ -380,10 +383,53 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                     let k2_dot = rate_dot(p2, a2, um, &p2_dot, &a2_dot, &um_dot, np);
                     let p3 = advance(pose, k2, 0.5 * h);
                     let p3_dot = pose_dot.advance(&k2_dot, k2, 0.5 * h, &half_dot, np);
-                    let c3 = self.settle(terrain, source, p3, c2.as_ref(), k + 1, tm)?;
-                    let a3 = attitude_of(c3.as_ref());
-                    let a3_dot =
-                        self.attitude_tangent(terrain, c3.as_ref(), p3, &p3_dot, np, k + 1, tm)?;
+                    // As in the plain simulation, the third stage's attitude may be the second
+                    // stage's first-order prediction a₃ = a₂ + A₂·(p₃ − p₂) (A₂ the rates its
+                    // settle kept). Its derivative is a₂' + A₂·(p₃' − p₂') + (dA₂)·(p₃ − p₂); the
+                    // last term is the attitude's second derivative along p₂' and p₃ − p₂,
+                    // which by symmetry is the change of the attitude's derivative along p₂'
+                    // between the two stages: (A₃ − A₂)·p₂' (+ the same for the steering), to
+                    // second order in p₃ − p₂ = O(h²). So a₃' = t₃ + A₂·(p₃' − p₂') with t₃ the
+                    // attitude derivative at p₃ (settled for it, not for the primal) along p₂'.
+                    let predicted = self.third_stage_prediction(source, c2.as_ref(), p3);
+                    let (a3, a3_dot, c3) = match predicted {
+                        Some((a3, rates)) => {
+                            let c3 = self.settle(terrain, source, p3, c2.as_ref(), k + 1, tm)?;
+                            let mut a3_dot = self.attitude_tangent(
+                                terrain,
+                                c3.as_ref(),
+                                p3,
+                                &p2_dot,
+                                np,
+                                k + 1,
+                                tm,
+                            )?;
+                            for j in 0..np {
+                                let d = [
+                                    p3_dot.x[j] - p2_dot.x[j],
+                                    p3_dot.y[j] - p2_dot.y[j],
+                                    p3_dot.yaw[j] - p2_dot.yaw[j],
+                                ];
+                                let dot = |r: &[f64; 3]| r[0] * d[0] + r[1] * d[1] + r[2] * d[2];
+                                a3_dot[j].roll += dot(&rates[0]);
+                                a3_dot[j].pitch += dot(&rates[1]);
+                            }
+                            (a3, a3_dot, None)
+                        }
+                        None => {
+                            let c3 = self.settle(terrain, source, p3, c2.as_ref(), k + 1, tm)?;
+                            let a3_dot = self.attitude_tangent(
+                                terrain,
+                                c3.as_ref(),
+                                p3,
+                                &p3_dot,
+                                np,
+                                k + 1,
+                                tm,
+                            )?;
+                            (attitude_of(c3.as_ref()), a3_dot, c3)
+                        }
+                    };
                     let k3 = rate(p3, a3, um);
                     let k3_dot = rate_dot(p3, a3, um, &p3_dot, &a3_dot, &um_dot, np);
                     let u1 = self
@@ -402,7 +448,10 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
                         .map_err(actuation_error(k + 1, t1))?;
                     let p4 = advance(pose, k3, h);
                     let p4_dot = pose_dot.advance(&k3_dot, k3, h, &h_dot, np);
-                    let c4 = self.settle(terrain, source, p4, c3.as_ref(), k + 1, t1)?;
+                    // Seeded as in the plain simulation (from the second stage when the third
+                    // was predicted), so that the primal stays bit for bit the same.
+                    let c4 =
+                        self.settle(terrain, source, p4, c3.as_ref().or(c2.as_ref()), k + 1, t1)?;
                     let a4 = attitude_of(c4.as_ref());
                     let a4_dot =
                         self.attitude_tangent(terrain, c4.as_ref(), p4, &p4_dot, np, k + 1, t1)?;

@@ -189,6 +189,35 @@ pub struct Configuration {
     joints_at_limit: u16,
 }
 
+/// A placeholder to settle into ([`Settler::settle_into`]): `from_state(0, 0, 0, &[])` — level,
+/// at z = 0, no joints, no contacts, an infinite residual.
+impl Default for Configuration {
+    fn default() -> Self {
+        Self {
+            z: 0.0,
+            roll: 0.0,
+            pitch: 0.0,
+            iterations: 0,
+            max_residual: f64::INFINITY,
+            pose: PlanarPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            joints: [0.0; MAX_JOINTS],
+            joint_count: 0,
+            contacts: [WheelContact::NONE; MAX_WHEELS],
+            contact_angles: [0.0; MAX_WHEELS],
+            warm: settle::WarmStart::NONE,
+            wheel_count: 0,
+            contact_model: None,
+            active: None,
+            touch_tolerance_m: 0.0,
+            joints_at_limit: 0,
+        }
+    }
+}
+
 impl Configuration {
     /// A configuration to seed [`Settler::settle`] with, from an altitude (m), an attitude
     /// (rad) and joint angles (rad, in [`Suspension::joint_names`] order). It has no contacts
@@ -219,19 +248,9 @@ impl Configuration {
             z,
             roll,
             pitch,
-            iterations: 0,
-            max_residual: f64::INFINITY,
-            pose: PlanarPose::default(),
             joints: j,
             joint_count: joints.len(),
-            contacts: [WheelContact::NONE; MAX_WHEELS],
-            contact_angles: [0.0; MAX_WHEELS],
-            warm: settle::WarmStart::NONE,
-            wheel_count: 0,
-            contact_model: None,
-            active: None,
-            touch_tolerance_m: 0.0,
-            joints_at_limit: 0,
+            ..Self::default()
         })
     }
 

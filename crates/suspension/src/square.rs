@@ -81,50 +81,78 @@ impl SquareLu {
         self.factored
     }
 
+    #[allow(clippy::needless_range_loop)]
     fn factor_fixed<const N: usize>(&mut self, rank_tolerance: f64) -> bool {
         if N > MAX_UNKNOWNS {
             return false;
         }
+        // On a local N × N copy (no aliasing with `perm`, every index below N): the loops
+        // unroll and the bounds checks go.
+        let mut a = [[0.0_f64; N]; N];
         let mut scale = 0.0_f64;
         let mut finite = true;
         for i in 0..N {
-            for j in 0..N {
-                let v = self.a[i][j];
-                finite &= v.is_finite();
-                scale = scale.max(v.abs());
+            a[i].copy_from_slice(&self.a[i][..N]);
+            for v in a[i] {
+                // |v| < ∞ is false for NaN too; a plain comparison, not `f64::max`'s NaN rule.
+                let m = v.abs();
+                finite &= m < f64::INFINITY;
+                if m > scale {
+                    scale = m;
+                }
             }
         }
         if !finite || scale == 0.0 {
             return false;
         }
+        let mut perm = [0_usize; N];
         for k in 0..N {
-            self.perm[k] = k;
+            perm[k] = k;
         }
+        let threshold = rank_tolerance * scale;
+        // L apart from U, so that every row update runs over whole rows (a constant trip
+        // count: unrolled and vectorised). Left of the diagonal `a` then holds only rounding
+        // residue of the eliminated entries (never read); U's entries see exactly the
+        // operations of the textbook loop (`a[row][j] −= f·a[col][j]` for j > col).
+        let mut l = [[0.0_f64; N]; N];
         for col in 0..N {
             let mut pivot = col;
-            let mut best = self.a[col][col].abs();
+            let mut best = a[col][col].abs();
             for row in col + 1..N {
-                let v = self.a[row][col].abs();
+                let v = a[row][col].abs();
                 if v > best {
                     pivot = row;
                     best = v;
                 }
             }
-            if best <= rank_tolerance * scale {
+            if best <= threshold {
                 return false;
             }
             if pivot != col {
-                self.a.swap(col, pivot);
-                self.perm.swap(col, pivot);
+                a.swap(col, pivot);
+                l.swap(col, pivot);
+                perm.swap(col, pivot);
             }
-            let inv = 1.0 / self.a[col][col];
+            let mut top = a[col];
+            let inv = 1.0 / top[col];
+            // Entries left of the pivot take no part (they are L's, kept in `l`).
+            for t in top.iter_mut().take(col + 1) {
+                *t = 0.0;
+            }
             for row in col + 1..N {
-                let f = self.a[row][col] * inv;
-                self.a[row][col] = f;
-                for j in col + 1..N {
-                    self.a[row][j] -= f * self.a[col][j];
+                let f = a[row][col] * inv;
+                l[row][col] = f;
+                let r = &mut a[row];
+                for j in 0..N {
+                    r[j] -= f * top[j];
                 }
             }
+        }
+        for i in 0..N {
+            for j in 0..N {
+                self.a[i][j] = if j < i { l[i][j] } else { a[i][j] };
+            }
+            self.perm[i] = perm[i];
         }
         true
     }

@@ -188,14 +188,18 @@ fn straight_up_a_ramp_covers_v_t_cos_slope() {
 /// Terminal posture of `curving()` on a two-wave terrain with `actuation`, `integrator` and
 /// `steps` equal steps.
 fn on_waves(actuation: &Actuation, integrator: Integrator, steps: usize) -> VehicleState {
-    let terrain = roughtraj_terrain::Sum::new(vec![
-        Box::new(Wave::new(0.12, 0.9, 0.4, 0.3, -0.2).unwrap()) as Box<dyn Terrain>,
-        Box::new(Wave::new(0.05, -0.6, 1.3, 1.0, 0.5).unwrap()),
-    ]);
     let options = SimOptions {
         integrator,
         ..SimOptions::default()
     };
+    on_waves_with(actuation, options, steps)
+}
+
+fn on_waves_with(actuation: &Actuation, options: SimOptions, steps: usize) -> VehicleState {
+    let terrain = roughtraj_terrain::Sum::new(vec![
+        Box::new(Wave::new(0.12, 0.9, 0.4, 0.3, -0.2).unwrap()) as Box<dyn Terrain>,
+        Box::new(Wave::new(0.05, -0.6, 1.3, 1.0, 0.5).unwrap()),
+    ]);
     let mut s = sim(actuation.clone(), options);
     s.simulate_terminal(&terrain, &origin(1.0), &curving(), Some(steps))
         .unwrap()
@@ -252,6 +256,46 @@ fn integrators_converge_at_their_orders_on_rough_terrain() {
             "{name}: observed order {p:.2}, expected {order}"
         );
     }
+}
+
+/// RK4's third stage predicted from its second (the default) against every stage settled:
+/// still fourth order towards the every-stage-settled reference, as accurate at the default's
+/// step counts, and actually engaged (the two differ).
+#[test]
+fn the_predicted_third_stage_keeps_rk4_fourth_order_and_its_accuracy() {
+    let ideal = Actuation::rocky7_ideal();
+    let settled = SimOptions {
+        predict_third_stage: false,
+        ..SimOptions::default()
+    };
+    let predicted = SimOptions::default();
+    assert!(predicted.predict_third_stage, "the default predicts");
+    let reference = on_waves_with(&ideal, settled, 12_000);
+    let error = |options: SimOptions, n: usize| {
+        let s = on_waves_with(&ideal, options, n);
+        distance(&s, reference.x, reference.y)
+    };
+    let (p15, p30) = (error(predicted, 15), error(predicted, 30));
+    let (s15, s30) = (error(settled, 15), error(settled, 30));
+    let order = (p15 / p30).log2();
+    assert!(
+        (order - 4.0).abs() < 0.4,
+        "predicted third stage: observed order {order:.2} ({p15:.3e} m at 15 steps, {p30:.3e} m at 30)"
+    );
+    for (n, p, s) in [(15, p15, s15), (30, p30, s30)] {
+        assert!(
+            p <= 1.05 * s && p < QUARTER_TOL_M,
+            "{n} steps: predicted {p:.3e} m, every stage settled {s:.3e} m"
+        );
+    }
+    let (a, b) = (
+        on_waves_with(&ideal, predicted, 30),
+        on_waves_with(&ideal, settled, 30),
+    );
+    assert!(
+        a.x != b.x || a.y != b.y,
+        "the prediction changed nothing: is it engaged?"
+    );
 }
 
 #[test]

@@ -6,7 +6,7 @@ use roughtraj_terrain::Terrain;
 use super::dense::{SENSITIVITY_INPUTS, solve_in_place};
 use super::problem::Engine;
 use super::results::{StateDerivative, SuspensionState};
-use super::warm::{WarmStart, predict, rim_start};
+use super::warm::{predict, rim_start};
 use super::workspace::{EvalFailure, Scene, Workspace};
 use super::{Evaluation, MAX_ACTIVE_SET_CHANGES, MAX_UNKNOWNS, Sensitivity, SettleOptions};
 use crate::active_set::{ActiveSet, Constraint, Reduction};
@@ -412,6 +412,26 @@ impl<S: Suspension> Settler<S> {
         seed: Option<&Configuration>,
         steering_rad: &[f64],
     ) -> Result<Configuration, SettleError> {
+        let mut out = Configuration::default();
+        self.settle_into(terrain, pose, seed, steering_rad, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`settle`](Self::settle), writing the configuration into `out` (its old contents are
+    /// ignored; on an error it holds an unspecified intermediate state). A configuration is
+    /// about a kilobyte: loops that keep theirs in place (the forward simulator's stages) save
+    /// its copies.
+    ///
+    /// # Errors
+    /// As [`settle`](Self::settle).
+    pub fn settle_into<T: Terrain + ?Sized>(
+        &mut self,
+        terrain: &T,
+        pose: PlanarPose,
+        seed: Option<&Configuration>,
+        steering_rad: &[f64],
+        out: &mut Configuration,
+    ) -> Result<(), SettleError> {
         self.last_evaluations = 0;
         self.last_set_changes = 0;
         check_pose(&pose)?;
@@ -508,35 +528,35 @@ impl<S: Suspension> Settler<S> {
                     params = initial;
                     continue;
                 }
-                let configuration = self.configuration(&pose, &final_state, iterations, &set);
+                self.configuration_into(&pose, &final_state, iterations, &set, out);
                 self.last_set_changes = changes;
                 return Err(SettleError::NotConverged {
-                    max_residual: configuration.max_residual,
-                    best: Box::new(configuration),
+                    max_residual: out.max_residual,
+                    best: Box::new(*out),
                     reason,
                 });
             }
-            let configuration = self.configuration(&pose, &final_state, iterations, &set);
-            let Some(entering) = self.violation(&configuration, &set) else {
+            self.configuration_into(&pose, &final_state, iterations, &set, out);
+            let configuration = &*out;
+            let Some(entering) = self.violation(configuration, &set) else {
                 // Every gap ≥ 0 and every joint within its limits; now the other half of the
                 // complementarity: no touching wheel may pull on the ground (nor a stop on its
                 // joint). A negative reaction releases that constraint, and the first margin
                 // the released motion closes takes its place.
                 if changes < MAX_ACTIVE_SET_CHANGES
-                    && let Some((leaving, entering)) = self.pulling(&set, &configuration, cols)
+                    && let Some((leaving, entering)) = self.pulling(&set, configuration, cols)
                 {
                     set = set.without(leaving).with(entering);
                     changes += 1;
                     continue;
                 }
                 self.last_set_changes = changes;
-                let mut configuration = configuration;
-                configuration.warm.pose_rates = self.pose_rates(&set, cols).or_else(|| {
+                out.warm.pose_rates = self.pose_rates(&set, cols).or_else(|| {
                     seed_motion
                         .filter(|_| Some(set) == seed_set)
                         .map(|(_, r)| r)
                 });
-                return Ok(configuration);
+                return Ok(());
             };
             let leaving = if changes < MAX_ACTIVE_SET_CHANGES {
                 self.leaving(&set, entering, cols)
@@ -554,12 +574,12 @@ impl<S: Suspension> Settler<S> {
                             angle_rad: configuration.joints()[joint],
                             min_rad: limit.min_rad,
                             max_rad: limit.max_rad,
-                            configuration: Box::new(configuration),
+                            configuration: Box::new(*configuration),
                         }
                     }
                     _ => SettleError::ActiveSetNotSettled {
                         changes,
-                        best: Box::new(configuration),
+                        best: Box::new(*configuration),
                     },
                 });
             };
@@ -613,14 +633,16 @@ impl<S: Suspension> Settler<S> {
         }
     }
 
-    /// The configuration at `state`, whose contacts are the workspace's last evaluation.
-    pub(super) fn configuration(
+    /// The configuration at `state`, whose contacts are the workspace's last evaluation,
+    /// written into `out`.
+    pub(super) fn configuration_into(
         &self,
         pose: &PlanarPose,
         state: &SuspensionState,
         iterations: usize,
         set: &ActiveSet,
-    ) -> Configuration {
+        out: &mut Configuration,
+    ) {
         let mut joints = self.suspension.joints_from_coordinates(&state.coordinates);
         for j in joints.iter_mut() {
             *j = wrap_angle(*j);
@@ -639,45 +661,34 @@ impl<S: Suspension> Settler<S> {
             joints_at_limit |= u16::from(!inside) << k;
         }
         let w = &self.work;
-        let mut contacts = [WheelContact::NONE; MAX_WHEELS];
-        let mut angles = [0.0; MAX_WHEELS];
-        let mut angle_sin_cos = [(0.0, 1.0); MAX_WHEELS];
-        for (((c, a), sc), (e, rim)) in contacts
-            .iter_mut()
-            .zip(angles.iter_mut())
-            .zip(angle_sin_cos.iter_mut())
-            .zip(w.wheels.iter().zip(&w.rim))
-            .take(w.rows)
-        {
-            *c = e.wheel_contact();
-            *a = e.contact.angle;
+        // Field by field, in place (no kilobyte temporary); entries beyond the wheels are reset,
+        // so the result does not depend on what `out` held.
+        for (i, (e, rim)) in w.wheels.iter().zip(&w.rim).enumerate() {
+            let wheel = i < w.rows;
+            out.contacts[i] = if wheel {
+                e.wheel_contact()
+            } else {
+                WheelContact::NONE
+            };
+            out.contact_angles[i] = if wheel { e.contact.angle } else { 0.0 };
             // The rim start of the last evaluation holds the (sin, cos) of its contact angle.
-            if let Some(v) = rim.angle_sin_cos {
-                *sc = v;
-            }
+            out.warm.sin_cos[i] = rim.angle_sin_cos.filter(|_| wheel).unwrap_or((0.0, 1.0));
         }
-        Configuration {
-            pose: *pose,
-            z: state.z,
-            roll: wrap_angle(state.roll),
-            pitch: wrap_angle(state.pitch),
-            iterations,
-            max_residual: w.max_abs_residual(set),
-            joints,
-            joint_count: self.suspension.joint_names().len().min(MAX_JOINTS),
-            contacts,
-            contact_angles: angles,
-            warm: WarmStart {
-                slopes: w.slopes,
-                sin_cos: angle_sin_cos,
-                pose_rates: None,
-            },
-            wheel_count: w.rows,
-            contact_model: Some(self.contact),
-            active: Some(*set),
-            touch_tolerance_m: self.options.tolerance_m,
-            joints_at_limit,
-        }
+        out.pose = *pose;
+        out.z = state.z;
+        out.roll = wrap_angle(state.roll);
+        out.pitch = wrap_angle(state.pitch);
+        out.iterations = iterations;
+        out.max_residual = w.max_abs_residual(set);
+        out.joints = joints;
+        out.joint_count = self.suspension.joint_names().len().min(MAX_JOINTS);
+        out.warm.slopes = w.slopes;
+        out.warm.pose_rates = None;
+        out.wheel_count = w.rows;
+        out.contact_model = Some(self.contact);
+        out.active = Some(*set);
+        out.touch_tolerance_m = self.options.tolerance_m;
+        out.joints_at_limit = joints_at_limit;
     }
 }
 

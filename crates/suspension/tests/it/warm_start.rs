@@ -282,3 +282,62 @@ fn a_seed_predicted_to_first_order_settles_in_two_evaluations() {
         "{one_step} one-step settles"
     );
 }
+
+/// `settle_into` writes exactly what `settle` returns, whatever the slot held before: a slot
+/// reused along a path (the forward simulator's pattern) carries nothing of its old contents.
+#[test]
+fn settle_into_a_reused_slot_equals_settle() {
+    let terrain = Waves::oracle();
+    let (mut by_value, mut in_place) = (rocky7_disc(), rocky7_disc());
+    let poses = path();
+    let mut previous = by_value.settle_cold(&terrain, poses[0]).unwrap();
+    // The slot starts as a configuration from elsewhere on the path, then holds the last one.
+    let mut slot = by_value.settle_cold(&terrain, poses[30]).unwrap();
+    let mut seed = previous;
+    for pose in &poses[1..] {
+        let expected = by_value
+            .settle(&terrain, *pose, Some(&previous), &[])
+            .unwrap();
+        in_place
+            .settle_into(&terrain, *pose, Some(&seed), &[], &mut slot)
+            .unwrap();
+        assert_eq!(slot, expected, "at {pose:?}");
+        assert_eq!(in_place.last_evaluations(), by_value.last_evaluations());
+        previous = expected;
+        seed = slot;
+    }
+    // A placeholder slot too.
+    let mut fresh = Configuration::default();
+    in_place
+        .settle_into(&terrain, poses[5], None, &[], &mut fresh)
+        .unwrap();
+    assert_eq!(fresh, by_value.settle_cold(&terrain, poses[5]).unwrap());
+    // And a slot that held an eight-wheeled vehicle's configuration: the two entries past
+    // Rocky 7's six wheels are reset, not kept.
+    let v = |x: f64, y: f64| nalgebra::Vector3::new(x, y, -0.3);
+    let wheels: Vec<(&'static str, nalgebra::Vector3<f64>, f64)> = [
+        ("w0", v(0.6, 0.4)),
+        ("w1", v(0.2, 0.4)),
+        ("w2", v(-0.2, 0.4)),
+        ("w3", v(-0.6, 0.4)),
+        ("w4", v(0.6, -0.4)),
+        ("w5", v(0.2, -0.4)),
+        ("w6", v(-0.2, -0.4)),
+        ("w7", v(-0.6, -0.4)),
+    ]
+    .into_iter()
+    .map(|(n, c)| (n, c, 0.1))
+    .collect();
+    let mut eight = Settler::new(
+        roughtraj_suspension::RigidChassis::new(&wheels).unwrap(),
+        ContactModel::Disc,
+        SettleOptions::default(),
+    )
+    .unwrap();
+    let mut slot = eight.settle_cold(&terrain, poses[5]).unwrap();
+    assert_eq!(slot.contacts().len(), 8);
+    in_place
+        .settle_into(&terrain, poses[5], None, &[], &mut slot)
+        .unwrap();
+    assert_eq!(slot, fresh);
+}
