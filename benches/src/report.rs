@@ -481,9 +481,11 @@ pub fn markdown(r: &Results) -> String {
             }
         );
     }
+    // The figure the statistics ran with (the experiment settles with the default options).
+    let tolerance = roughtraj_suspension::SettleOptions::default().tolerance_m;
     let _ = writeln!(
         s,
-        "\nThe settle tolerance is 1e-6 m: a successful settle has every contact residual below it."
+        "\nThe settle tolerance is {tolerance:.0e} m: a successful settle has every contact residual below it."
     );
     s
 }

@@ -15,9 +15,10 @@
 //!    integrated by forward Euler (the paper's eq. 19–20), the midpoint rule or RK4
 //!    ([`Integrator`]).
 //! 4. **Suspension** ([`roughtraj_suspension::Settler`]): at every new pose (and at the
-//!    intermediate poses of the higher-order integrators) the suspension is settled on the
-//!    terrain, seeded by the previous configuration and oriented by the current steering angles,
-//!    which gives z, roll φ, pitch θ and the joint angles.
+//!    intermediate poses of the higher-order integrators; RK4's third stage takes the second's
+//!    first-order prediction, [`SimOptions::predict_third_stage`]) the suspension is settled on
+//!    the terrain, seeded by the nearest settled configuration and oriented by the current
+//!    steering angles, which gives z, roll φ, pitch θ and the joint angles.
 //!
 //! Steps are equal, t_f / n, with n = max(⌈t_f / max_dt⌉, ⌈max|v|·t_f / max_ds⌉), so the last
 //! step lands exactly on t_f and no step skips terrain features. [`TerrainMode::Flat`] runs the

@@ -483,6 +483,55 @@ mod tests {
         a
     }
 
+    /// The whole-row elimination yields, bit for bit, the factors of the textbook loop
+    /// (partial pivoting, `a[row][j] −= f·a[col][j]` for j > col, L stored in place).
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn whole_row_factors_equal_the_textbook_loops_bit_for_bit() {
+        for n in 1..=MAX_UNKNOWNS {
+            for seed in 0..20 {
+                let a = matrix(n, seed * 17 + 3 * n as u64);
+                let mut lu = SquareLu::new();
+                for (i, row) in a.iter().enumerate().take(n) {
+                    lu.set_row(i, row);
+                }
+                assert!(lu.factor(n, 1e-12));
+                let (mut t, mut perm) = (a, [0_usize; MAX_UNKNOWNS]);
+                for k in 0..n {
+                    perm[k] = k;
+                }
+                for col in 0..n {
+                    let mut pivot = col;
+                    for row in col + 1..n {
+                        if t[row][col].abs() > t[pivot][col].abs() {
+                            pivot = row;
+                        }
+                    }
+                    t.swap(col, pivot);
+                    perm.swap(col, pivot);
+                    let inv = 1.0 / t[col][col];
+                    for row in col + 1..n {
+                        let f = t[row][col] * inv;
+                        t[row][col] = f;
+                        for j in col + 1..n {
+                            t[row][j] -= f * t[col][j];
+                        }
+                    }
+                }
+                for i in 0..n {
+                    assert_eq!(lu.perm[i], perm[i], "n {n} seed {seed}");
+                    for j in 0..n {
+                        assert_eq!(
+                            lu.a[i][j].to_bits(),
+                            t[i][j].to_bits(),
+                            "n {n} seed {seed} ({i}, {j})"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn lu_solves_and_solves_transposed_against_the_matrix_itself() {
         for n in 1..=MAX_UNKNOWNS {

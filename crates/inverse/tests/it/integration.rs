@@ -26,12 +26,13 @@ fn generator(
 }
 
 /// The true integration error of the solution's controls: its terminal position against RK4
-/// with 2 mm / 2 ms steps (fixed steps, no step rule).
+/// with 2 mm / 2 ms steps (fixed steps, no step rule, every stage settled).
 fn true_error(actuation: &Actuation, solution: &Plan, start: &StartState) -> f64 {
     let fine = SimOptions {
         integrator: Integrator::Rk4,
         max_ds_m: 0.002,
         max_dt_s: 0.002,
+        predict_third_stage: false,
         ..SimOptions::default()
     };
     let mut sim = Simulator::new(settler(), actuation.clone(), fine).unwrap();
