@@ -65,7 +65,7 @@ pub enum ExperimentError {
     },
     /// A command-line argument is malformed.
     #[error(
-        "{0}\n\nusage: experiment [--quick] [--seed N] [--trials N] [--levels A,B,..] [--jacobian finite-difference|broyden|surrogate] [--out DIR] [--report FILE] | experiment [--jacobian S] profile-crater [REPEATS] | experiment profile-planar [closed-form|simulated] [REPEATS]"
+        "{0}\n\nusage: experiment [--quick] [--seed N] [--trials N] [--levels A,B,..] [--jacobian finite-difference|broyden|surrogate|sensitivity] [--out DIR (data and report; default docs/results/ and docs/results.md)] [--report FILE]\n       experiment integrators [TRIALS] | strategies [REPEATS] | lut ...\n       experiment [--jacobian S] profile-crater [REPEATS] [ideal|lag|slip|lag-and-slip]\n       experiment profile-settle [CALLS] [cold|warm|chain|sensitivity] | profile-planar [closed-form|simulated] [REPEATS]"
     )]
     Usage(String),
 }

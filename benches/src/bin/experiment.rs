@@ -208,7 +208,10 @@ fn main_inner() -> Result<(), ExperimentError> {
         config.levels_m = l;
         config.mode = "custom".into();
     }
+    // `--out DIR` alone sends the report there too (DIR/results.md): a run pointed elsewhere
+    // never overwrites docs/results.md.
     if let Some(o) = out {
+        config.report = o.join("results.md");
         config.out_dir = o;
     }
     if let Some(r) = report {
