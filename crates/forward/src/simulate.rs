@@ -614,6 +614,8 @@ impl<S: Suspension, A: ActuationModel> Simulator<S, A> {
         })
     }
 
+    /// [`settle_into`](Self::settle_into), returning the configuration by value (the tangent
+    /// simulation's stages).
     pub(crate) fn settle<T: Terrain + ?Sized>(
         &mut self,
         terrain: &T,
