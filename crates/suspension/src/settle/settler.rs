@@ -6,7 +6,7 @@ use roughtraj_terrain::Terrain;
 use super::dense::{SENSITIVITY_INPUTS, solve_in_place};
 use super::problem::Engine;
 use super::results::{StateDerivative, SuspensionState};
-use super::warm::{predict, rim_start};
+use super::warm::{bend, predict, rim_start};
 use super::workspace::{EvalFailure, Scene, Workspace};
 use super::{Evaluation, MAX_ACTIVE_SET_CHANGES, MAX_UNKNOWNS, Sensitivity, SettleOptions};
 use crate::active_set::{ActiveSet, Constraint, Reduction};
@@ -445,6 +445,7 @@ impl<S: Suspension> Settler<S> {
 
         // The seed's pose and its first-order rates, for the prediction below.
         let mut seed_motion: Option<(PlanarPose, [[f64; 3]; MAX_UNKNOWNS])> = None;
+        let mut seed_bend = None;
         let (state, seed_set) = match seed {
             Some(seed) => {
                 if seed.joints().len() != self.suspension.joint_names().len() {
@@ -476,6 +477,7 @@ impl<S: Suspension> Settler<S> {
                     .pose_rates
                     .filter(|_| same_model)
                     .map(|r| (seed.pose, r));
+                seed_bend = seed.warm.bend.filter(|_| same_model);
                 (state, seed.active.filter(|_| same_model))
             }
             None => {
@@ -510,7 +512,14 @@ impl<S: Suspension> Settler<S> {
         // A seed that knows how its unknowns move with the pose starts the solve from the
         // first-order prediction (its error is second order in the pose's move instead of first).
         if let (Some((seed_pose, rates)), Some(_)) = (seed_motion, seed_set) {
-            predict(&mut initial, &rates, &seed_pose, &pose, cols);
+            predict(
+                &mut initial,
+                &rates,
+                seed_bend.as_ref(),
+                &seed_pose,
+                &pose,
+                cols,
+            );
         }
         // A seed's set that no longer solves is dropped once for the default one.
         let mut may_restart = set != default_set;
@@ -556,6 +565,13 @@ impl<S: Suspension> Settler<S> {
                         .filter(|_| Some(set) == seed_set)
                         .map(|(_, r)| r)
                 });
+                out.warm.bend = bend(
+                    out.warm.pose_rates.as_ref(),
+                    seed_motion.filter(|_| Some(set) == seed_set).as_ref(),
+                    seed_bend,
+                    &pose,
+                    cols,
+                );
                 return Ok(());
             };
             let leaving = if changes < MAX_ACTIVE_SET_CHANGES {
@@ -684,6 +700,7 @@ impl<S: Suspension> Settler<S> {
         out.joint_count = self.suspension.joint_names().len().min(MAX_JOINTS);
         out.warm.slopes = w.slopes;
         out.warm.pose_rates = None;
+        out.warm.bend = None;
         out.wheel_count = w.rows;
         out.contact_model = Some(self.contact);
         out.active = Some(*set);
