@@ -371,7 +371,8 @@ impl<S: Suspension> Settler<S> {
     /// passes the previous step's; a seed this settler settled also carries how its unknowns
     /// move with the pose, and the solve starts from that first-order prediction at `pose`,
     /// whose residual is second order in the move: along a path of 2.5 cm steps one Newton step
-    /// then reaches the tolerance) or `None` to start from the terrain's best-fit plane under
+    /// then reaches the tolerance; with the second-order term along the seed's own last move
+    /// added, often on 10 cm steps too — docs/models.md §3) or `None` to start from the terrain's best-fit plane under
     /// the wheels with the suspension at zero joint angles. `steering_rad` holds one steering
     /// angle per wheel in [`Suspension::wheel_names`] order (0 for fixed wheels), or is empty for
     /// all zero.
