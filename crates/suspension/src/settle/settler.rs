@@ -561,18 +561,15 @@ impl<S: Suspension> Settler<S> {
                     continue;
                 }
                 self.last_set_changes = changes;
-                out.warm.pose_rates = self.pose_rates(&set, cols).or_else(|| {
-                    seed_motion
-                        .filter(|_| Some(set) == seed_set)
-                        .map(|(_, r)| r)
-                });
-                out.warm.bend = bend(
-                    out.warm.pose_rates.as_ref(),
-                    seed_motion.filter(|_| Some(set) == seed_set).as_ref(),
-                    seed_bend,
-                    &pose,
-                    cols,
-                );
+                // Fresh rates from this solve's factors, and the bend they make with the
+                // seed's; a solve that took no step keeps the seed's rates and bend.
+                let same_set_seed = seed_motion.filter(|_| Some(set) == seed_set);
+                let fresh = self.pose_rates(&set, cols);
+                out.warm.bend = match fresh {
+                    Some(a) => bend(&a, same_set_seed.as_ref(), seed_bend, &pose, cols),
+                    None => seed_bend.filter(|_| same_set_seed.is_some()),
+                };
+                out.warm.pose_rates = fresh.or(same_set_seed.map(|(_, r)| r));
                 return Ok(());
             };
             let leaving = if changes < MAX_ACTIVE_SET_CHANGES {

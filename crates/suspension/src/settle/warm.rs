@@ -103,16 +103,17 @@ impl<S: Suspension> Settler<S> {
     }
 }
 
-/// The [`WarmStart::bend`] of a configuration settled at `pose` with rates `rates`, seeded
-/// (on the same active set) by one at `seed` = (pose₀, A₀) whose own bend was `seed_bend`.
+/// The [`WarmStart::bend`] of a configuration settled at `pose` with fresh rates `rates`,
+/// seeded (on the same active set) by one at `seed` = (pose₀, A₀) whose own bend was
+/// `seed_bend`.
 pub(super) fn bend(
-    rates: Option<&[[f64; 3]; MAX_UNKNOWNS]>,
+    rates: &[[f64; 3]; MAX_UNKNOWNS],
     seed: Option<&(PlanarPose, [[f64; 3]; MAX_UNKNOWNS])>,
     seed_bend: Option<Bend>,
     pose: &PlanarPose,
     cols: usize,
 ) -> Option<Bend> {
-    let (a, (from, a0)) = (rates?, seed?);
+    let (a, (from, a0)) = (rates, seed?);
     let dp = [
         pose.x - from.x,
         pose.y - from.y,
@@ -182,24 +183,23 @@ mod tests {
     use crate::settle::SettleOptions;
     use crate::{ContactModel, RockerBogie};
 
+    fn rocky7_disc() -> Settler<RockerBogie> {
+        Settler::new(
+            RockerBogie::rocky7(),
+            ContactModel::Disc,
+            SettleOptions::default(),
+        )
+        .unwrap()
+    }
+
     /// The second-order term along the path saves evaluations on 10 cm moves (the forward
     /// simulator's half steps) without changing the answer: the same poses settled from the same
     /// seeds with their bends removed take more evaluations and end within 1e-8 of them.
     #[test]
     fn the_bend_saves_evaluations_on_half_step_moves() {
         let terrain = roughtraj_testkit::oracle_waves().expect("valid waves");
-        let mut settler = Settler::new(
-            RockerBogie::rocky7(),
-            ContactModel::Disc,
-            SettleOptions::default(),
-        )
-        .unwrap();
-        let mut flat = Settler::new(
-            RockerBogie::rocky7(),
-            ContactModel::Disc,
-            SettleOptions::default(),
-        )
-        .unwrap();
+        let mut settler = rocky7_disc();
+        let mut flat = rocky7_disc();
         let mut pose = PlanarPose {
             x: -0.9,
             y: -0.3,
@@ -244,12 +244,7 @@ mod tests {
     #[test]
     fn the_kept_pose_rates_are_the_sensitivity() {
         let terrain = roughtraj_testkit::oracle_waves().expect("valid waves");
-        let mut settler = Settler::new(
-            RockerBogie::rocky7(),
-            ContactModel::Disc,
-            SettleOptions::default(),
-        )
-        .unwrap();
+        let mut settler = rocky7_disc();
         let mut seed = None;
         for k in 0..8 {
             let pose = PlanarPose {
